@@ -1,0 +1,43 @@
+"""sweepib: immersed-boundary simulations of valveless tubular hearts.
+
+Layers: a :class:`~sweepib.scene.Scene` describes a run (no arrays), a
+:class:`~sweepib.model.Model` holds the arrays and advances one step, a
+:class:`~sweepib.simulation.Simulation` owns the loop and outputs.
+"""
+__version__ = "0.1.0"
+
+from .errors import SceneError  # noqa: E402
+from .scene import Scene, load_scene, scene_from_dict  # noqa: E402
+
+
+def simulate(scene, output=None, progress: bool = False):
+    """Run a scene and return its ``xarray.Dataset`` (written to ``output``
+    atomically if given). If the run crashes, what it produced so far is
+    still written, with ``status = "failed"``, before the error propagates."""
+    from . import io
+    from .simulation import Simulation
+
+    sim = Simulation(scene, progress=progress)
+    try:
+        record = sim.run()
+    except BaseException as exc:
+        rec = sim.record
+        if rec.attrs.get("status") in (None, "ok"):
+            rec.attrs["status"] = "interrupted" if isinstance(exc, KeyboardInterrupt) else "failed"
+        rec.attrs["reason"] = f"{type(exc).__name__}: {exc}"
+        if output is not None:
+            io.write(io.to_dataset(rec), output)
+        raise
+    ds = io.to_dataset(record)
+    if output is not None:
+        io.write(ds, output)
+    return ds
+
+
+def scene_from_dataset(ds):
+    from .io import scene_from_dataset as _f
+    return _f(ds)
+
+
+__all__ = ["Scene", "SceneError", "load_scene", "scene_from_dict", "simulate", "scene_from_dataset",
+           "__version__"]

@@ -1,0 +1,179 @@
+"""Fluid: FFT projection solver for incompressible Navier-Stokes on a Grid.
+
+    rho (u_t + N(u)) = -grad p + mu lap u + f,   div u = 0
+
+Viscosity is implicit in Fourier space, advection explicit, and the
+projection exact for the central-difference divergence. The solver owns its
+aligned pyFFTW buffers and plans (built once, FFTW wisdom reused across
+runs); one step of either scheme costs exactly its forward/inverse real
+transforms of the (2, ny, nx) velocity plus O(N) kernels.
+"""
+from __future__ import annotations
+
+import logging
+import os
+import pickle
+import threading
+from pathlib import Path
+
+import numpy as np
+import pyfftw
+
+from .grid import Grid
+from .kernels import fluid as kf
+
+log = logging.getLogger(__name__)
+
+_WISDOM_LOCK = threading.Lock()
+
+
+def cache_dir() -> Path:
+    """Where FFTW wisdom is kept (``SWEEPIB_CACHE`` or ~/.cache/sweepib)."""
+    path = Path(os.environ.get("SWEEPIB_CACHE", Path.home() / ".cache" / "sweepib"))
+    path.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+def _load_wisdom() -> None:
+    path = cache_dir() / "fftw_wisdom.pkl"
+    if path.exists():
+        try:
+            pyfftw.import_wisdom(pickle.loads(path.read_bytes()))
+        except Exception:  # a corrupt cache only costs planning time
+            log.warning("ignoring unreadable FFTW wisdom at %s", path)
+
+
+def _save_wisdom() -> None:
+    path = cache_dir() / "fftw_wisdom.pkl"
+    tmp = path.with_suffix(f".{os.getpid()}.tmp")
+    tmp.write_bytes(pickle.dumps(pyfftw.export_wisdom()))
+    os.replace(tmp, path)
+
+
+class FluidSolver:
+    """Velocity state and the two time-stepping stages.
+
+    Parameters
+    ----------
+    grid : Grid
+    rho : float, kg/m^3
+    mu : float, Pa s
+    advection : bool
+        Include the nonlinear term.
+    threads : int
+        FFTW threads.
+    planner : str
+        FFTW planning effort (``FFTW_ESTIMATE``, ``FFTW_MEASURE`` ...).
+
+    Attributes
+    ----------
+    u : (2, ny, nx) float64, m/s
+        Velocity at the current time level.
+    u_half : (2, ny, nx) float64, m/s
+        Velocity at the last half step (midpoint scheme).
+    f : (2, ny, nx) float64, N/m^3
+        Body force buffer; the caller spreads into it before each step.
+    """
+
+    def __init__(self, grid: Grid, rho: float, mu: float, advection: bool = True,
+                 threads: int = 1, planner: str = "FFTW_MEASURE"):
+        self.grid, self.rho, self.mu, self.advection = grid, rho, mu, advection
+        ny, nx = grid.shape
+        nk = grid.spectral_shape[1]
+        real = (2, ny, nx)
+        cplx = (2, ny, nk)
+        self.u = pyfftw.zeros_aligned(real, dtype="float64")
+        self.u_half = pyfftw.zeros_aligned(real, dtype="float64")
+        self.f = pyfftw.zeros_aligned(real, dtype="float64")
+        self._rhs = pyfftw.zeros_aligned(real, dtype="float64")
+        self._rhs_hat = pyfftw.zeros_aligned(cplx, dtype="complex128")
+        self._inv_in = pyfftw.zeros_aligned(cplx, dtype="complex128")
+        self.u_hat = np.zeros(cplx, dtype="complex128")  # FFT(u), unnormalised
+        with _WISDOM_LOCK:
+            _load_wisdom()
+            flags = (planner, "FFTW_DESTROY_INPUT")
+            self._fwd = pyfftw.FFTW(self._rhs, self._rhs_hat, axes=(1, 2),
+                                    direction="FFTW_FORWARD", flags=flags, threads=threads)
+            self._inv = pyfftw.FFTW(self._inv_in, self.u, axes=(1, 2),
+                                    direction="FFTW_BACKWARD", flags=flags, threads=threads)
+            self._inv_half = pyfftw.FFTW(self._inv_in, self.u_half, axes=(1, 2),
+                                         direction="FFTW_BACKWARD", flags=flags, threads=threads)
+            if planner != "FFTW_ESTIMATE":
+                _save_wisdom()
+        self._scale = 1.0 / (nx * ny)
+        self.gx, self.gy, self.lamx, self.lamy = grid.symbols()
+        self.fft_count = [0, 0]  # forward, inverse (for the benchmarks)
+
+    # ---- state ---------------------------------------------------------------
+    def set_velocity(self, u: np.ndarray) -> None:
+        """Set u (2, ny, nx), projecting it to be discretely divergence-free."""
+        self._rhs[...] = u
+        self._forward()
+        kf.spectral_update(self._rhs_hat, self.u_hat, self.gx, self.gy, self.lamx, self.lamy,
+                           0.0, 0.0, 1.0, 0.0, self._scale, self._inv_in, False)
+        self.u_hat[...] = self._inv_in / self._scale
+        self._inv.execute()
+
+    # ---- transforms ----------------------------------------------------------
+    def _forward(self):
+        self._fwd.execute()
+        self.fft_count[0] += 2
+
+    def _inverse(self, plan):
+        plan.execute()
+        self.fft_count[1] += 2
+
+    # ---- stages ----------------------------------------------------------------
+    def half_step(self, dt: float) -> None:
+        """u_half = velocity at t + dt/2 (backward Euler over dt/2) from u, f."""
+        kf.advection_rhs(self.u, self.f, self.rho, self.grid.h, self.advection, self._rhs)
+        self._forward()
+        a = 2.0 * self.rho / dt
+        kf.spectral_update(self._rhs_hat, self.u_hat, self.gx, self.gy, self.lamx, self.lamy,
+                           a, 0.0, a, self.mu, self._scale, self._inv_in, False)
+        self._inverse(self._inv_half)
+
+    def full_step(self, dt: float) -> None:
+        """u <- velocity at t + dt: Crank-Nicolson viscosity, advection at u_half."""
+        kf.advection_rhs(self.u_half, self.f, self.rho, self.grid.h, self.advection, self._rhs)
+        self._forward()
+        a = self.rho / dt
+        m = 0.5 * self.mu
+        kf.spectral_update(self._rhs_hat, self.u_hat, self.gx, self.gy, self.lamx, self.lamy,
+                           a, m, a, m, self._scale, self._inv_in, True)
+        self._inverse(self._inv)
+
+    def euler_step(self, dt: float) -> None:
+        """u <- velocity at t + dt, first order: backward-Euler viscosity,
+        advection and force at t."""
+        kf.advection_rhs(self.u, self.f, self.rho, self.grid.h, self.advection, self._rhs)
+        self._forward()
+        a = self.rho / dt
+        kf.spectral_update(self._rhs_hat, self.u_hat, self.gx, self.gy, self.lamx, self.lamy,
+                           a, 0.0, a, self.mu, self._scale, self._inv_in, True)
+        self._inverse(self._inv)
+
+    # ---- derived fields (output steps only) -----------------------------------
+    def vorticity(self) -> np.ndarray:
+        """(ny, nx) vorticity of u, 1/s."""
+        out = np.empty(self.grid.shape)
+        kf.vorticity(self.u, self.grid.h, out)
+        return out
+
+    def pressure(self) -> np.ndarray:
+        """(ny, nx) pressure (zero mean), Pa, of the current u and f.
+
+        Solves lap_h p = div_h(f - rho N(u)), the pressure that keeps the
+        current state divergence-free. Costs 2 forward + 1 inverse FFT and is
+        called only when an output asks for it.
+        """
+        kf.advection_rhs(self.u, self.f, self.rho, self.grid.h, self.advection, self._rhs)
+        r_hat = np.fft.rfft2(self._rhs, axes=(1, 2))
+        h = self.grid.h
+        g1 = self.gx[None, :]
+        g2 = self.gy[:, None]
+        gg = g1 ** 2 + g2 ** 2
+        div = 1j * (g1 * r_hat[0] + g2 * r_hat[1]) / h
+        with np.errstate(divide="ignore", invalid="ignore"):
+            p_hat = np.where(gg > 0, div / (-(gg) / h ** 2), 0.0)
+        return np.fft.irfft2(p_hat, s=self.grid.shape)

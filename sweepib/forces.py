@@ -1,0 +1,87 @@
+"""Force models: named Lagrangian forces, each acting on the points it lists.
+
+A force model holds its connectivity and parameters and adds its force per
+unit length (N/m^2) into a shared (n, 2) array. Points not listed by any
+model cost nothing. The numerics live in :mod:`sweepib.kernels.forces`.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .kernels import forces as kf
+
+
+class TargetForce:
+    """Tethers ``idx`` to targets ``Y`` (n_t, 2) with stiffness ``k`` (n_t,) N/m^3."""
+
+    name = "target"
+
+    def __init__(self, idx, Y, k):
+        self.idx = np.ascontiguousarray(idx, dtype=np.int64)
+        self.Y = np.ascontiguousarray(Y, dtype=float).copy()
+        self.k = np.broadcast_to(np.asarray(k, float), self.idx.shape).copy()
+
+    def apply(self, X, F):
+        kf.target_force(X, self.idx, self.Y, self.k, F)
+
+
+class SpringForce:
+    """Stretching springs on ``pairs`` (n_s, 2), tension k (l/l0 - 1), k in N/m."""
+
+    name = "spring"
+
+    def __init__(self, pairs, rest, k, ds):
+        self.pairs = np.ascontiguousarray(pairs, dtype=np.int64)
+        self.rest = np.ascontiguousarray(rest, dtype=float)
+        self.k, self.inv_ds = float(k), 1.0 / ds
+
+    def apply(self, X, F):
+        kf.spring_force(X, self.pairs, self.rest, self.k, self.inv_ds, F)
+
+
+class BeamForce:
+    """Bending on ``triples`` (n_b, 3) about rest curvature C0, k in N m."""
+
+    name = "beam"
+
+    def __init__(self, triples, C0, k, ds):
+        self.triples = np.ascontiguousarray(triples, dtype=np.int64)
+        self.C0 = np.ascontiguousarray(C0, dtype=float)
+        self.k, self.inv_ds4 = float(k), 1.0 / ds ** 4
+
+    def apply(self, X, F):
+        kf.beam_force(X, self.triples, self.C0, self.k, self.inv_ds4, F)
+
+
+class MuscleForce:
+    """Springs of time-varying stiffness ``k`` (n_m,) N/m^3 on ``pairs``."""
+
+    name = "muscle"
+
+    def __init__(self, pairs, rest):
+        self.pairs = np.ascontiguousarray(pairs, dtype=np.int64)
+        self.rest = np.ascontiguousarray(rest, dtype=float)
+        self.k = np.zeros(len(self.pairs))
+
+    def apply(self, X, F):
+        kf.muscle_force(X, self.pairs, self.rest, self.k, F)
+
+
+FORCES = {cls.name: cls for cls in (TargetForce, SpringForce, BeamForce, MuscleForce)}
+
+
+def max_stiffness(forces, ds: float) -> float:
+    """Largest point stiffness, N/m^3, over the given force models.
+
+    Springs and beams are converted to the stiffness of their stiffest
+    (zig-zag) mode: 4 k / ds^2 and 16 k / ds^4. Used by the dt estimate.
+    """
+    k = 0.0
+    for f in forces:
+        if isinstance(f, TargetForce) and f.k.size:
+            k = max(k, float(f.k.max()))
+        elif isinstance(f, SpringForce):
+            k = max(k, 4 * f.k / ds ** 2)
+        elif isinstance(f, BeamForce):
+            k = max(k, 16 * f.k / ds ** 4)
+    return k

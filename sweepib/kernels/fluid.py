@@ -1,0 +1,136 @@
+"""Fluid kernels: real-space right-hand side and the Fourier-space update.
+
+Discrete operators are Peskin's central differences: D0 for gradient and
+divergence (Fourier symbol i g / h with g = sin(k h)), the 5-point Laplacian
+(symbol lam = -4 (sin^2(kx h/2) + sin^2(ky h/2)) / h^2), and skew-symmetric
+advection N(u) = (u.D0 u + D0.(u u)) / 2.
+"""
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def advection_rhs(u, f, rho, h, with_advection, out):
+    """out = f - rho N(u); fields (2, ny, nx), periodic."""
+    ny, nx = u.shape[1], u.shape[2]
+    if not with_advection:
+        for c in range(2):
+            for j in range(ny):
+                for i in range(nx):
+                    out[c, j, i] = f[c, j, i]
+        return
+    s = rho * 0.25 / h  # 1/2 (skew form) * 1/(2h) (central difference)
+    for j in range(ny):
+        jp = j + 1 if j < ny - 1 else 0
+        jm = j - 1 if j > 0 else ny - 1
+        for i in range(nx):
+            ip = i + 1 if i < nx - 1 else 0
+            im = i - 1 if i > 0 else nx - 1
+            ux = u[0, j, i]
+            uy = u[1, j, i]
+            uxe = u[0, j, ip]
+            uxw = u[0, j, im]
+            uyn = u[1, jp, i]
+            uys = u[1, jm, i]
+            for c in range(2):
+                qe = u[c, j, ip]
+                qw = u[c, j, im]
+                qn = u[c, jp, i]
+                qs = u[c, jm, i]
+                adv = ux * (qe - qw) + uy * (qn - qs) + (uxe * qe - uxw * qw) + (uyn * qn - uys * qs)
+                out[c, j, i] = f[c, j, i] - s * adv
+
+
+@njit(cache=True)
+def spectral_update(r_hat, u_hat, gx, gy, lamx, lamy, alpha, beta, gamma, delta,
+                    scale, out_hat, store):
+    """Helmholtz solve and exact discrete projection, mode by mode.
+
+    w = ((alpha + beta lam) u_hat + r_hat) / (gamma - delta lam), then
+    w -= g (g . w) / |g|^2. Writes scale * w into out_hat (the inverse FFT's
+    input, which FFTW destroys) and, if ``store``, w into u_hat.
+    Shapes: (2, ny, nx//2 + 1) complex; gx, lamx (nx//2+1,), gy, lamy (ny,).
+    """
+    ny, nk = r_hat.shape[1], r_hat.shape[2]
+    for j in range(ny):
+        for i in range(nk):
+            lam = lamx[i] + lamy[j]
+            a = alpha + beta * lam
+            inv = 1.0 / (gamma - delta * lam)
+            wx = (a * u_hat[0, j, i] + r_hat[0, j, i]) * inv
+            wy = (a * u_hat[1, j, i] + r_hat[1, j, i]) * inv
+            g1 = gx[i]
+            g2 = gy[j]
+            gg = g1 * g1 + g2 * g2
+            if gg > 0.0:
+                proj = (g1 * wx + g2 * wy) / gg
+                wx = wx - g1 * proj
+                wy = wy - g2 * proj
+            out_hat[0, j, i] = scale * wx
+            out_hat[1, j, i] = scale * wy
+            if store:
+                u_hat[0, j, i] = wx
+                u_hat[1, j, i] = wy
+
+
+@njit(cache=True)
+def vorticity(u, h, out):
+    """out (ny, nx) = D0x uy - D0y ux, 1/s."""
+    ny, nx = u.shape[1], u.shape[2]
+    s = 0.5 / h
+    for j in range(ny):
+        jp = j + 1 if j < ny - 1 else 0
+        jm = j - 1 if j > 0 else ny - 1
+        for i in range(nx):
+            ip = i + 1 if i < nx - 1 else 0
+            im = i - 1 if i > 0 else nx - 1
+            out[j, i] = s * ((u[1, j, ip] - u[1, j, im]) - (u[0, jp, i] - u[0, jm, i]))
+
+
+# ---------------------------------------------------------------------------
+# NumPy references
+# ---------------------------------------------------------------------------
+
+def _d0(q, axis, h):
+    return (np.roll(q, -1, axis) - np.roll(q, 1, axis)) / (2 * h)
+
+
+def advection_rhs_reference(u, f, rho, h, with_advection=True):
+    if not with_advection:
+        return f.copy()
+    ux, uy = u
+    out = np.empty_like(u)
+    for c in range(2):
+        q = u[c]
+        conv = ux * _d0(q, 1, h) + uy * _d0(q, 0, h)
+        div = _d0(ux * q, 1, h) + _d0(uy * q, 0, h)
+        out[c] = f[c] - rho * 0.5 * (conv + div)
+    return out
+
+
+def spectral_update_reference(r_hat, u_hat, gx, gy, lamx, lamy, alpha, beta, gamma, delta):
+    lam = lamx[None, :] + lamy[:, None]
+    w = ((alpha + beta * lam) * u_hat + r_hat) / (gamma - delta * lam)
+    g1 = np.broadcast_to(gx[None, :], lam.shape)
+    g2 = np.broadcast_to(gy[:, None], lam.shape)
+    gg = g1 ** 2 + g2 ** 2
+    proj = np.where(gg > 0, (g1 * w[0] + g2 * w[1]) / np.where(gg > 0, gg, 1.0), 0.0)
+    return np.stack([w[0] - g1 * proj, w[1] - g2 * proj])
+
+
+def vorticity_reference(u, h):
+    return _d0(u[1], 1, h) - _d0(u[0], 0, h)
+
+
+@njit(cache=True)
+def max_speed(u):
+    """max |u| over the grid, m/s; NaN if any component is NaN."""
+    m = 0.0
+    for j in range(u.shape[1]):
+        for i in range(u.shape[2]):
+            s = u[0, j, i] * u[0, j, i] + u[1, j, i] * u[1, j, i]
+            if s > m or s != s:
+                m = s
+                if s != s:
+                    return np.nan
+    return np.sqrt(m)

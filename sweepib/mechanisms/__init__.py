@@ -1,0 +1,35 @@
+"""Pumping mechanisms, registered by name.
+
+A mechanism class has a frozen ``Params`` dataclass (its YAML keys under
+``mechanism:``), a ``pericardium_default``, a ``validate(scene)`` hook, and,
+when built on a model's structure, a list of extra ``forces`` and an
+``update(t, X)`` that moves targets or sets stiffnesses for time t.
+"""
+from __future__ import annotations
+
+MECHANISMS: dict[str, type] = {}
+
+
+def register(cls):
+    MECHANISMS[cls.name] = cls
+    return cls
+
+
+def get_mechanism(name: str):
+    from ..errors import SceneError
+    _load_builtin()
+    try:
+        return MECHANISMS[name]
+    except KeyError:
+        raise SceneError(f"mechanism.name: unknown mechanism {name!r}; known: {sorted(MECHANISMS)}") from None
+
+
+def _load_builtin():
+    from . import passive, peristalsis, impedance  # noqa: F401  (registration side effect)
+    try:
+        from . import neuromechanical  # noqa: F401
+    except ImportError:
+        pass
+
+
+_load_builtin()

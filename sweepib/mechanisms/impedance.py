@@ -1,0 +1,51 @@
+"""Impedance pumping: an off-centre pinch on a passive elastic section."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import SceneError
+from . import register
+from .base import WallTethers, bump
+
+
+@dataclass(frozen=True)
+class ImpedanceParams:
+    center: float = field(default=0.2, metadata=dict(range=(0, 1, True, True), doc="pinch centre / L"))
+    width: float = field(default=0.1, metadata=dict(range=(0, 1, True, False), doc="pinch width / L"))
+    k_drive: float | None = field(default=None, metadata=dict(
+        range=(0, math.inf, True, False), doc="tether stiffness of the pinch (null: k_target)"))
+
+
+@register
+class Impedance(WallTethers):
+    """Pinch targets move toward the centreline by
+    (c d / 2) (1 - cos 2 pi f t) / 2 g(s - s_p); the rest of the section is
+    passive (springs and beams only)."""
+
+    name = "impedance"
+    Params = ImpedanceParams
+
+    @classmethod
+    def validate(cls, scene):
+        p = scene.mechanism.params
+        if p.center - p.width / 2 <= 0 or p.center + p.width / 2 >= 1:
+            raise SceneError(f"mechanism.center: {p.center:g} with width {p.width:g} puts the pinch "
+                             "outside the heart section; need width/2 < center < 1 - width/2")
+
+    def __init__(self, scene, structure):
+        p = scene.mechanism.params
+        L = scene.structure.length
+        s = structure.s_heart
+        self.w = p.width * L
+        self.sp = p.center * L
+        stations = np.flatnonzero(np.abs(s - self.sp) < 0.5 * self.w)
+        super().__init__(scene, structure, stations)
+        self.profile = bump(self.s - self.sp, self.w)
+        self.amp = 0.5 * scene.structure.contraction * scene.structure.diameter
+        self.f = scene.time.frequency
+
+    def displacement(self, t):
+        return self.amp * 0.5 * (1 - math.cos(2 * math.pi * self.f * t)) * self.profile

@@ -1,0 +1,77 @@
+"""Prescribed peristalsis: a travelling contraction wave on tethered walls."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import SceneError
+from . import register
+from .base import WallTethers, bump
+
+
+def _f(default, lo, hi, doc=""):
+    return field(default=default, metadata=dict(range=(lo, hi, True, False), doc=doc))
+
+
+@dataclass(frozen=True)
+class PeristalsisParams:
+    width: float = _f(0.2, 0, 1, "bump width / L")
+    wave: str = field(default="coupled", metadata=dict(
+        choices=("coupled", "constant"),
+        doc="coupled: the wave crosses the section in one period; constant: at its f_ref speed"))
+    f_ref: float = _f(1.0, 0, 1000, "frequency (Hz) whose period sets the constant-mode wave")
+    rise: float = _f(0.1, 0, 0.5, "fraction of the wave duration spent contracting")
+    fall: float = _f(0.1, 0, 0.5, "fraction of the wave duration spent relaxing")
+    k_drive: float | None = field(default=None, metadata=dict(
+        range=(0, math.inf, True, False), doc="tether stiffness of the moving targets (null: k_target)"))
+
+
+def wave_amplitude(tau, duration, rise, fall):
+    """A(tau) in [0, 1] and travel fraction in [0, 1] for one wave at local time tau."""
+    tau = np.asarray(tau, float)
+    r, f = rise * duration, fall * duration
+    travel = duration - r - f
+    A = np.where(tau < r, 0.5 * (1 - np.cos(np.pi * np.clip(tau / r, 0, 1))), 1.0)
+    A = np.where(tau > duration - f, 0.5 * (1 + np.cos(np.pi * np.clip((tau - (duration - f)) / f, 0, 1))), A)
+    A = np.where((tau < 0) | (tau >= duration), 0.0, A)
+    progress = np.clip((tau - r) / travel, 0.0, 1.0)
+    return A, progress
+
+
+@register
+class Peristalsis(WallTethers):
+    """Every heart-wall point follows a target displaced toward the centreline
+    by a(s, t) = (c d / 2) A(t) g(s - s_c(t)) (SPEC section 5)."""
+
+    name = "peristalsis"
+    Params = PeristalsisParams
+
+    @classmethod
+    def validate(cls, scene):
+        p = scene.mechanism.params
+        if p.rise + p.fall >= 1:
+            raise SceneError(f"mechanism.rise + mechanism.fall: {p.rise + p.fall:g} must be < 1")
+
+    def __init__(self, scene, structure):
+        n = len(structure.s_heart)
+        super().__init__(scene, structure, np.arange(1, n - 1))
+        p = scene.mechanism.params
+        L = scene.structure.length
+        self.w = p.width * L
+        self.s_start, self.s_end = 0.5 * self.w, L - 0.5 * self.w
+        self.T = scene.period
+        self.duration = self.T if p.wave == "coupled" else 1.0 / p.f_ref
+        self.amp = 0.5 * scene.structure.contraction * scene.structure.diameter
+
+    def displacement(self, t):
+        p = self.scene.mechanism.params
+        a = np.zeros_like(self.s)
+        k_last = int(math.floor(t / self.T))
+        k_first = int(math.floor((t - self.duration) / self.T)) + 1
+        for k in range(max(k_first, 0), k_last + 1):
+            A, prog = wave_amplitude(t - k * self.T, self.duration, p.rise, p.fall)
+            sc = self.s_start + prog * (self.s_end - self.s_start)
+            a = np.maximum(a, A * bump(self.s - sc, self.w))
+        return self.amp * a

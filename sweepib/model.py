@@ -1,0 +1,116 @@
+"""Model: the coupled fluid-structure state and one time step. No files."""
+from __future__ import annotations
+
+import numpy as np
+
+from .fluid import FluidSolver
+from .forces import BeamForce, SpringForce, TargetForce, max_stiffness
+from .grid import Grid
+from .kernels.delta import interpolate, spread
+from .mechanisms import get_mechanism
+from .stability import choose_dt
+from .structure import racetrack
+
+
+class Model:
+    """Arrays of one run and ``step()`` (Peskin's two-stage midpoint scheme,
+    or first-order ``euler`` when the scene asks for it).
+
+    Attributes
+    ----------
+    X : (n, 2) float64, m
+        Boundary positions at time ``t``.
+    U_half : (n, 2) float64, m/s
+        Boundary velocity used in the last step.
+    t : float, s
+    dt : float, s
+    """
+
+    def __init__(self, scene):
+        self.scene = scene
+        self.grid = Grid.from_spec(scene.grid)
+        sp = scene.structure
+        self.structure = st = racetrack(sp, self.grid.h, pericardium=scene.pericardium)
+        self.fluid = FluidSolver(self.grid, scene.fluid.rho, scene.mu, scene.fluid.advection,
+                                 threads=scene.solver.fft_threads, planner=scene.solver.fft_planner)
+        self.forces = [TargetForce(st.rigid, st.X0[st.rigid], st.rigid_k)]
+        if sp.k_spring > 0:
+            self.forces.append(SpringForce(st.springs, st.spring_rest, sp.k_spring, st.ds))
+        if sp.k_beam > 0:
+            self.forces.append(BeamForce(st.beams, st.beam_C0, sp.k_beam, st.ds))
+        self.mechanism = get_mechanism(scene.mechanism.name)(scene, st)
+        self.forces += self.mechanism.forces
+        self.k_max = max(max_stiffness(self.forces, st.ds), getattr(self.mechanism, "k_max", 0.0))
+        self.dt, self.steps_per_sample = choose_dt(scene, self.k_max)
+        self.t = 0.0
+        self.step_count = 0
+        n = st.n
+        self.X = st.X0.copy()
+        self.X_half = np.empty((n, 2))
+        self.U = np.zeros((n, 2))
+        self.U_half = np.zeros((n, 2))
+        self.F = np.zeros((n, 2))
+        self._w = st.ds / self.grid.h ** 2
+        self.tracers = None
+        self.mechanism.update(0.0, self.X)
+
+    # ---- pieces of a step ---------------------------------------------------
+    def compute_forces(self, X, t) -> None:
+        """F <- force per unit length (N/m^2) on configuration X at time t."""
+        self.mechanism.update(t, X)
+        self.F[...] = 0.0
+        for force in self.forces:
+            force.apply(X, self.F)
+
+    def spread_forces(self, X) -> None:
+        g = self.grid
+        self.fluid.f[...] = 0.0
+        spread(X, self.F, self._w, g.x0, g.y0, g.h, self.fluid.f)
+
+    def interpolate(self, X, u, out) -> np.ndarray:
+        g = self.grid
+        interpolate(X, u, g.x0, g.y0, g.h, out)
+        return out
+
+    # ---- the step -----------------------------------------------------------
+    def step(self) -> None:
+        """Advance fluid, structure and tracers from t to t + dt."""
+        if self.scene.time.scheme == "euler":
+            self._step_euler()
+        else:
+            self._step_midpoint()
+        self.step_count += 1
+        self.t = self.step_count * self.dt
+
+    def _step_midpoint(self):
+        dt, fl = self.dt, self.fluid
+        tracers = self.tracers is not None
+        if tracers:
+            P_half = self.tracers + 0.5 * dt * self.interpolate(self.tracers, fl.u, self._UT)
+        self.interpolate(self.X, fl.u, self.U)
+        np.multiply(self.U, 0.5 * dt, out=self.X_half)
+        self.X_half += self.X
+        self.compute_forces(self.X_half, self.t + 0.5 * dt)
+        self.spread_forces(self.X_half)
+        fl.half_step(dt)
+        self.interpolate(self.X_half, fl.u_half, self.U_half)
+        if tracers:
+            self.tracers += dt * self.interpolate(P_half, fl.u_half, self._UT)
+        fl.full_step(dt)
+        self.X += dt * self.U_half
+
+    def _step_euler(self):
+        dt, fl = self.dt, self.fluid
+        self.interpolate(self.X, fl.u, self.U_half)
+        if self.tracers is not None:
+            self.tracers += dt * self.interpolate(self.tracers, fl.u, self._UT)
+        self.compute_forces(self.X, self.t)
+        self.spread_forces(self.X)
+        fl.euler_step(dt)
+        self.X += dt * self.U_half
+
+    # ---- passive tracers (only when an output asks for them) -----------------
+    def add_tracers(self, P) -> None:
+        """Start passive tracers at P (n_tr, 2), m."""
+        self.tracers = np.array(P, float)
+        self._UT = np.zeros_like(self.tracers)

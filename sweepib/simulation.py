@@ -1,0 +1,164 @@
+"""Simulation: owns the time loop, output schedules, monitor and stop
+criteria. It does no physics (that is the Model's) and writes no files
+(that is io's): it returns a :class:`RunRecord` of plain arrays."""
+from __future__ import annotations
+
+import logging
+import math
+import time as _time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .diagnostics import Probe, pulse_means
+from .model import Model
+from .stability import Monitor
+
+log = logging.getLogger(__name__)
+
+
+@dataclass
+class RunRecord:
+    """Everything a run produced, as NumPy arrays and plain attributes."""
+
+    scene: object
+    series: dict = field(default_factory=dict)      # name -> list per output sample
+    snapshots: dict = field(default_factory=dict)   # name -> list per snapshot
+    summary: dict = field(default_factory=dict)     # name -> array / scalar
+    attrs: dict = field(default_factory=dict)
+
+
+class Simulation:
+    """Run a scene: ``Simulation(scene).run() -> RunRecord``.
+
+    Parameters
+    ----------
+    scene : Scene
+    progress : bool
+        Show a tqdm bar (steps, t/T, steps/s).
+    """
+
+    def __init__(self, scene, progress: bool = False):
+        self.scene = scene
+        self.progress = progress
+        t0 = _time.perf_counter()
+        self.model = Model(scene)
+        self.setup_time = _time.perf_counter() - t0
+        self.probe = Probe(scene, self.model)
+        self.monitor = Monitor(scene, self.model)
+        out = scene.outputs
+        self.n_steps = int(round(scene.time.periods * scene.period / self.model.dt))
+        self.every_sample = self.model.steps_per_sample
+        self.every_snapshot = max(1, int(round(scene.period / out.snapshots_per_period / self.model.dt)))
+        self.record = RunRecord(scene)
+        if "tracers" in out.fields:
+            self.model.add_tracers(self._seed_tracers())
+
+    def _seed_tracers(self):
+        """Tracers uniformly inside the tube (rejection sampling)."""
+        sc = self.scene.structure
+        rng = np.random.default_rng(self.scene.outputs.seed)
+        r1, r2, half = sc.r_outer, sc.r_outer - sc.diameter, 0.5 * sc.length
+        pts = []
+        while sum(len(p) for p in pts) < self.scene.outputs.n_tracers:
+            P = rng.uniform([-half - r1, -r1], [half + r1, r1], size=(4096, 2))
+            xc = np.clip(P[:, 0], -half, half)
+            r = np.hypot(P[:, 0] - xc, P[:, 1])
+            pts.append(P[(r > r2) & (r < r1)])
+        return np.vstack(pts)[: self.scene.outputs.n_tracers]
+
+    # ---- output handlers ------------------------------------------------------
+    def _sample(self):
+        m, s, p = self.model, self.record.series, self.probe
+        s.setdefault("t", []).append(m.t / self.scene.period)
+        s.setdefault("u_section", []).append(p.u_section())
+        s.setdefault("gap", []).append(p.gap())
+        s.setdefault("tether", []).append(p.tether())
+        if self.scene.outputs.boundary:
+            s.setdefault("X", []).append(m.X.astype(np.float32))
+        for name, value in m.mechanism.record().items():
+            s.setdefault(name, []).append(value)
+
+    def _snapshot(self):
+        fields_ = self.scene.outputs.fields
+        if not fields_:
+            return
+        m, snap = self.model, self.record.snapshots
+        snap.setdefault("t", []).append(m.t / self.scene.period)
+        if "vorticity" in fields_:
+            snap.setdefault("vorticity", []).append(m.fluid.vorticity().astype(np.float32))
+        if "pressure" in fields_:
+            snap.setdefault("pressure", []).append(m.fluid.pressure().astype(np.float32))
+        if "tracers" in fields_:
+            snap.setdefault("tracers", []).append(m.tracers.astype(np.float32))
+        if "boundary_snap" not in snap:
+            snap["boundary_snap"] = []
+        snap["boundary_snap"].append(m.X.astype(np.float32))
+
+    # ---- the loop ----------------------------------------------------------------
+    def run(self) -> RunRecord:
+        m, mon = self.model, self.monitor
+        status, failure = "ok", None
+        every_check = self.scene.monitor.every
+        bar = None
+        if self.progress:
+            from tqdm import tqdm
+            bar = tqdm(total=self.n_steps, unit="step", dynamic_ncols=True, mininterval=0.5)
+        self._sample()
+        wall0 = _time.perf_counter()
+        try:
+            for n in range(1, self.n_steps + 1):
+                m.step()
+                if n % every_check == 0 or n <= 3:
+                    failure = mon.check()
+                    if failure is not None:
+                        status = "diverged"
+                        break
+                if n % self.every_sample == 0:
+                    self._sample()
+                if n % self.every_snapshot == 0:
+                    self._snapshot()
+                if bar is not None and n % 50 == 0:
+                    bar.update(50)
+                    bar.set_postfix_str(f"t/T={m.t / self.scene.period:.3f}")
+        except KeyboardInterrupt:
+            status, failure = "interrupted", None
+            raise
+        finally:
+            wall = _time.perf_counter() - wall0
+            if bar is not None:
+                bar.close()
+            self._finish(status, failure, wall)
+        return self.record
+
+    def _finish(self, status, failure, wall):
+        m, rec = self.model, self.record
+        s = rec.series
+        t = np.asarray(s.get("t", []))
+        u = np.asarray(s.get("u_section", []))
+        pm = pulse_means(t, u) if len(t) else np.array([])
+        full = int(math.floor(t[-1] + 1e-9)) if len(t) else 0
+        rec.summary["u_pulse"] = pm
+        rec.summary["u_mean"] = float(np.nanmean(pm)) if len(pm) else (float(u[1:].mean()) if len(u) > 1 else np.nan)
+        rec.summary.update(m.mechanism.summary())
+        g = np.asarray(s.get("gap", []))
+        rec.attrs.update(
+            status=status,
+            reason=failure.reason if failure else "",
+            fail_time=failure.time / self.scene.period if failure else np.nan,
+            fail_where=failure.where if failure else "",
+            dt=m.dt, steps=m.step_count, steps_planned=self.n_steps,
+            steps_per_sample=self.every_sample,
+            wall_time=wall, setup_time=self.setup_time,
+            steps_per_second=m.step_count / wall if wall > 0 else np.nan,
+            complete_periods=full,
+            u_mean_definition=("mean of per-period means over complete periods" if len(pm)
+                               else "mean over the (partial) record: fewer than one period"),
+            min_gap=float(g.min()) if g.size else np.nan,
+            max_tether_drift=float(np.max(s.get("tether", [0.0]))),
+            fft_forward=m.fluid.fft_count[0], fft_inverse=m.fluid.fft_count[1],
+            k_max=m.k_max,
+        )
+        if status != "ok":
+            log.warning("run %s at t/T=%.4g: %s (%s)", status, rec.attrs["fail_time"],
+                        rec.attrs["reason"], rec.attrs["fail_where"])

@@ -1,0 +1,96 @@
+"""Stability: the time-step estimate behind ``time.dt: auto`` and the
+monitor that turns numerical failure into a recorded result."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .kernels.fluid import max_speed
+
+# Stable-dt law dt_max = C_INERTIAL * sqrt(rho h / k): the explicit limit
+# of a tethered point of stiffness k (N/m^3) carrying the fluid mass of about
+# one cell. C_INERTIAL was measured by bisection on dt (peristalsis, 64^2 and
+# 128^2, Wo = 1 and 16: limits 1.66e-4 s and 1.20e-4 s, C = 3.34-3.42; the
+# limit did not move with viscosity). The full map is in docs/stability.md.
+C_INERTIAL = 3.4
+
+
+def stable_dt(rho: float, h: float, k: float) -> float:
+    """Largest stable step, s, for the stiffest point (k in N/m^3) on spacing h (m)."""
+    if k <= 0:
+        return math.inf
+    return C_INERTIAL * math.sqrt(rho * h / k)
+
+
+def choose_dt(scene, k_max: float) -> tuple[float, int]:
+    """Time step and steps per output sample.
+
+    The step divides the output interval exactly. With ``time.dt: auto`` it
+    is ``time.dt_safety`` times :func:`stable_dt`, capped so that a flow of
+    10 U stays below CFL 0.5.
+    """
+    sample = scene.period / scene.outputs.samples_per_period
+    if scene.time.dt == "auto":
+        h = scene.grid.h
+        dt_max = scene.time.dt_safety * stable_dt(scene.fluid.rho, h, k_max)
+        dt_max = min(dt_max, 0.05 * h / scene.U)
+    else:
+        dt_max = float(scene.time.dt)
+    n = max(1, math.ceil(sample / dt_max * (1 - 1e-12)))
+    return sample / n, n
+
+
+@dataclass
+class Failure:
+    reason: str
+    time: float
+    where: str
+
+
+class Monitor:
+    """Checks a Model every ``monitor.every`` steps.
+
+    Stops on: non-finite velocity or positions; CFL max|u| dt / h above
+    ``cfl_max``; a boundary point moving more than ``move_max`` h in one step;
+    a rigid (fixed-target) point drifting more than ``tether_max`` d.
+    """
+
+    def __init__(self, scene, model):
+        self.spec, self.model = scene.monitor, model
+        self.d = scene.structure.diameter
+        self.max_drift = 0.0
+
+    def drift(self) -> tuple[float, int]:
+        m = self.model
+        dev = np.linalg.norm(m.X[m.structure.rigid] - m.structure.X0[m.structure.rigid], axis=1)
+        i = int(np.argmax(dev)) if dev.size else 0
+        return (float(dev[i]) / self.d if dev.size else 0.0), int(m.structure.rigid[i]) if dev.size else -1
+
+    def check(self) -> Failure | None:
+        m, sp = self.model, self.spec
+        h, dt, t = m.grid.h, m.dt, m.t
+        umax = max_speed(m.fluid.u)
+        if not np.isfinite(umax):
+            j, i = np.unravel_index(np.argmax(~np.isfinite(m.fluid.u).any(axis=0)), m.grid.shape)
+            return Failure("non-finite fluid velocity", t, f"grid cell (j={j}, i={i})")
+        bad = ~np.isfinite(m.X).all(axis=1)
+        if bad.any():
+            return Failure("non-finite boundary position", t, f"point {int(np.argmax(bad))}")
+        cfl = umax * dt / h
+        if cfl > sp.cfl_max:
+            return Failure(f"CFL {cfl:.3g} > {sp.cfl_max:g}", t, f"max |u| = {umax:.3g} m/s")
+        move = np.sqrt((m.U_half ** 2).sum(axis=1))
+        p = int(np.argmax(move))
+        if move[p] * dt / h > sp.move_max:
+            return Failure(f"boundary point moved {move[p] * dt / h:.3g} h in one step "
+                           f"(limit {sp.move_max:g} h)", t,
+                           f"point {p} at ({m.X[p, 0]:.4g}, {m.X[p, 1]:.4g}) m")
+        drift, q = self.drift()
+        self.max_drift = max(self.max_drift, drift)
+        if drift > sp.tether_max:
+            return Failure(f"rigid wall drifted {drift:.3g} d from its targets "
+                           f"(limit {sp.tether_max:g} d)", t,
+                           f"point {q} at ({m.X[q, 0]:.4g}, {m.X[q, 1]:.4g}) m")
+        return None

@@ -1,0 +1,28 @@
+# Shared defaults of every sweepib scene (SPEC section 4, SI units).
+# Mechanism files start with `base: base.yaml` and override what differs.
+grid:
+  nx: 256          # h = 1.95e-6 m, 18 cells across the tube
+  ny: 256
+  lx: 5.0e-4
+  ly: 5.0e-4
+fluid:
+  rho: 1025.0
+  wo: 1.0          # mu = rho d^2 (2 pi f) / Wo^2
+  advection: true
+structure:
+  diameter: 3.5e-5
+  r_outer: 1.0e-4
+  length: 2.5e-4
+  ds_factor: 0.5   # ds = h / 2
+  k_target: 3.24e6 # N/m^3 (paper's Table 1 value read as per-length tether stiffness)
+  k_spring: 5.6e-7 # N/m  = paper's 3.24e6 x ds^2 at the paper's grid (ds = 4.17e-7 m)
+  k_beam: 1.0e-19  # N m  = paper's 3.24e6 x ds^4 at the paper's grid
+  contraction: 0.8
+  pericardium_gap: 0.7
+time:
+  frequency: 1.0
+  periods: 8
+  dt: auto
+outputs:
+  samples_per_period: 40   # the paper's 0.025 s cadence at 1 Hz
+  section: top

@@ -1,0 +1,85 @@
+"""Delta kernel: partition of unity, moments, adjointness, kernel == reference."""
+import numpy as np
+import pytest
+
+from sweepib.kernels.delta import (interpolate, interpolate_reference, phi_reference, spread,
+                                   spread_reference)
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(1234)
+
+
+def test_partition_of_unity_and_moments(rng):
+    r = rng.uniform(0, 1, 2000)
+    j = np.arange(-3, 4)
+    w = phi_reference(r[:, None] - j[None, :])
+    assert np.allclose(w.sum(axis=1), 1.0, atol=1e-14)
+    # even/odd condition: each parity carries exactly half the weight
+    even = (j % 2 == 0)
+    assert np.allclose(w[:, even].sum(axis=1), 0.5, atol=1e-14)
+    # sum of squares is exactly 3/8 for the cosine kernel
+    assert np.allclose((w ** 2).sum(axis=1), 3.0 / 8.0, atol=1e-14)
+    # first moment: the cosine kernel satisfies it only approximately
+    # (|m1| = |sin(pi r)|... bound below); the bound fails if the kernel changes.
+    m1 = (w * (r[:, None] - j[None, :])).sum(axis=1)
+    assert np.abs(m1).max() < 0.03
+    assert np.abs(m1).max() > 1e-3
+
+
+@pytest.mark.parametrize("shape", [(16, 16), (24, 40)])
+def test_kernels_match_reference(rng, shape):
+    ny, nx = shape
+    h = 0.1
+    x0, y0 = -0.5 * nx * h, -0.5 * ny * h
+    n = 50
+    X = np.column_stack([rng.uniform(x0, x0 + nx * h, n), rng.uniform(y0, y0 + ny * h, n)])
+    X[:5, 0] = x0 + 1e-3 * h   # at the periodic seam
+    X[5:10, 1] = y0 + ny * h - 1e-3 * h
+    F = rng.normal(size=(n, 2))
+    out = np.zeros((2, ny, nx))
+    spread(X, F, 0.7, x0, y0, h, out)
+    assert np.allclose(out, spread_reference(X, F, 0.7, x0, y0, h, (ny, nx)), rtol=1e-13, atol=1e-13)
+    u = rng.normal(size=(2, ny, nx))
+    U = np.zeros((n, 2))
+    interpolate(X, u, x0, y0, h, U)
+    assert np.allclose(U, interpolate_reference(X, u, x0, y0, h), rtol=1e-13, atol=1e-13)
+
+
+@pytest.mark.parametrize("n_points", [1, 37, 500])
+def test_spread_interpolate_adjoint(rng, n_points):
+    ny, nx, h = 32, 48, 2.0e-6
+    x0, y0 = -0.5 * nx * h, -0.5 * ny * h
+    ds = 0.5 * h
+    X = np.column_stack([rng.uniform(x0 - nx * h, x0 + 2 * nx * h, n_points),
+                         rng.uniform(y0, y0 + ny * h, n_points)])
+    X[0] = (x0 + nx * h - 0.3 * h, y0 + 0.2 * h)  # straddles both seams
+    F = rng.normal(size=(n_points, 2))
+    u = rng.normal(size=(2, ny, nx))
+    f = np.zeros_like(u)
+    spread(X, F, ds / h ** 2, x0, y0, h, f)
+    U = np.zeros_like(F)
+    interpolate(X, u, x0, y0, h, U)
+    lhs = h ** 2 * np.sum(f * u)
+    rhs = ds * np.sum(F * U)
+    assert abs(lhs - rhs) <= 1e-12 * (abs(lhs) + abs(rhs) + 1e-300) * 10
+
+
+def test_spread_conserves_total_force(rng):
+    ny, nx, h = 20, 20, 1.0
+    X = rng.uniform(-10, 10, (30, 2))
+    F = rng.normal(size=(30, 2))
+    out = np.zeros((2, ny, nx))
+    spread(X, F, 1.0, -10.0, -10.0, h, out)
+    assert np.allclose(out.sum(axis=(1, 2)), F.sum(axis=0), rtol=1e-13)
+
+
+def test_interpolation_of_linear_field_is_exact_in_mean():
+    # constant fields are reproduced exactly (partition of unity)
+    ny, nx, h = 16, 16, 1.0
+    u = np.ones((2, ny, nx)) * np.array([3.0, -2.0])[:, None, None]
+    X = np.random.default_rng(0).uniform(-8, 8, (20, 2))
+    U = np.zeros((20, 2))
+    interpolate(X, u, -8.0, -8.0, h, U)
+    assert np.allclose(U, [3.0, -2.0], atol=1e-14)

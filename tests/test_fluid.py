@@ -1,0 +1,140 @@
+"""Fluid solver: Taylor-Green decay, temporal order, exact discrete projection."""
+import numpy as np
+import pytest
+
+from sweepib.fluid import FluidSolver
+from sweepib.grid import Grid
+from sweepib.kernels import fluid as kf
+
+L = 2 * np.pi
+
+
+def _solver(n, mu, advection=True):
+    return FluidSolver(Grid(n, n, L, L), rho=1.0, mu=mu, advection=advection, planner="FFTW_ESTIMATE")
+
+
+def _taylor_green(grid, amp=1.0):
+    x, y = grid.coords()
+    X, Y = np.meshgrid(x, y)
+    return np.stack([amp * np.sin(X) * np.cos(Y), -amp * np.cos(X) * np.sin(Y)])
+
+
+def _run(solver, dt, steps):
+    for _ in range(steps):
+        solver.half_step(dt)
+        solver.full_step(dt)
+
+
+@pytest.mark.parametrize("n", [16, 32])
+def test_taylor_green_decay_matches_discrete_laplacian(n):
+    mu, t_end, steps = 0.1, 1.0, 400
+    s = _solver(n, mu, advection=False)
+    u0 = _taylor_green(s.grid)
+    s.set_velocity(u0)
+    _run(s, t_end / steps, steps)
+    h = s.grid.h
+    lam_h = -8 * np.sin(0.5 * h) ** 2 / h ** 2          # discrete symbol of the mode (1, 1)
+    dt = t_end / steps
+    g = (1 + 0.5 * mu * dt * lam_h) / (1 - 0.5 * mu * dt * lam_h)  # Crank-Nicolson factor
+    predicted = u0 * g ** steps
+    assert np.abs(s.u - predicted).max() < 1e-12
+    # and the spatial error against the continuous decay exp(-2 mu t) is the
+    # operator's O(h^2) one: rate error / rate = -(h^2)/12 to leading order
+    rate = np.log(np.abs(s.u[0]).max() / np.abs(u0[0]).max()) / t_end
+    rel = (rate - (-2 * mu)) / (2 * mu)
+    assert rel == pytest.approx(h ** 2 / 12, rel=0.05)
+
+
+def test_taylor_green_with_advection_keeps_decaying_at_discrete_rate():
+    # The TG nonlinearity is a pure gradient in the continuum; with central
+    # differences it is one up to O(h^2), so the decay rate stays within a
+    # few h^2 of the Stokes one at moderate Reynolds number.
+    n, mu = 32, 0.05
+    s = _solver(n, mu, advection=True)
+    u0 = _taylor_green(s.grid)
+    s.set_velocity(u0)
+    _run(s, 0.01, 100)
+    h = s.grid.h
+    lam_h = -8 * np.sin(0.5 * h) ** 2 / h ** 2
+    expect = np.exp(mu * lam_h * 1.0)
+    amp = np.abs(s.u[0]).max() / np.abs(u0[0]).max()
+    assert abs(amp - expect) < 5 * h ** 2 * expect
+
+
+def test_temporal_order_with_advection():
+    # Self-convergence of the two-stage scheme on a nonlinear, non-trivial
+    # flow (TG plus a shear mode): error ratios between successive halvings of dt.
+    n, mu, t_end = 32, 0.02, 1.0
+    finals = []
+    for steps in (20, 40, 80, 160):
+        s = _solver(n, mu, advection=True)
+        x, y = s.grid.coords()
+        X, Y = np.meshgrid(x, y)
+        u0 = _taylor_green(s.grid) + np.stack([0.5 * np.sin(2 * Y + 0.3), 0.3 * np.cos(X)])
+        s.set_velocity(u0)
+        _run(s, t_end / steps, steps)
+        finals.append(s.u.copy())
+    e = [np.abs(finals[i] - finals[i + 1]).max() for i in range(3)]
+    orders = np.log2(np.array(e[:-1]) / np.array(e[1:]))
+    assert np.all(orders >= 1.8), orders
+
+
+def test_projection_is_exact_and_idempotent():
+    s = _solver(24, 0.1)
+    rng = np.random.default_rng(3)
+    s.f[...] = rng.normal(size=s.f.shape)
+    s.set_velocity(rng.normal(size=s.u.shape))
+    s.half_step(0.01)
+    s.full_step(0.01)
+    h = s.grid.h
+    div = (np.roll(s.u[0], -1, 1) - np.roll(s.u[0], 1, 1) + np.roll(s.u[1], -1, 0) - np.roll(s.u[1], 1, 0)) / (2 * h)
+    assert np.abs(div).max() < 1e-12 * np.abs(s.u).max() / h
+    for field in (s.u, s.u_half):
+        assert np.isfinite(field).all()
+
+
+@pytest.mark.parametrize("shape", [(16, 16), (12, 20)])
+def test_kernels_match_reference(shape):
+    rng = np.random.default_rng(5)
+    ny, nx = shape
+    u = rng.normal(size=(2, ny, nx))
+    f = rng.normal(size=(2, ny, nx))
+    out = np.empty_like(u)
+    kf.advection_rhs(u, f, 2.0, 0.3, True, out)
+    assert np.allclose(out, kf.advection_rhs_reference(u, f, 2.0, 0.3), rtol=1e-12, atol=1e-12)
+    w = np.empty((ny, nx))
+    kf.vorticity(u, 0.3, w)
+    assert np.allclose(w, kf.vorticity_reference(u, 0.3), rtol=1e-12, atol=1e-12)
+    g = Grid(nx, ny, nx * 0.3, ny * 0.3)
+    gx, gy, lx, ly = g.symbols()
+    nk = nx // 2 + 1
+    r = rng.normal(size=(2, ny, nk)) + 1j * rng.normal(size=(2, ny, nk))
+    uh = rng.normal(size=(2, ny, nk)) + 1j * rng.normal(size=(2, ny, nk))
+    o = np.empty_like(r)
+    uh2 = uh.copy()
+    kf.spectral_update(r, uh2, gx, gy, lx, ly, 3.0, 0.2, 3.0, 0.2, 0.5, o, True)
+    ref = kf.spectral_update_reference(r, uh, gx, gy, lx, ly, 3.0, 0.2, 3.0, 0.2)
+    assert np.allclose(uh2, ref, rtol=1e-12, atol=1e-12)
+    assert np.allclose(o, 0.5 * ref, rtol=1e-12, atol=1e-12)
+
+
+def test_max_speed_sees_nan():
+    u = np.zeros((2, 4, 4))
+    u[0, 1, 1] = 3.0
+    u[1, 1, 1] = 4.0
+    assert kf.max_speed(u) == pytest.approx(5.0)
+    u[1, 2, 3] = np.nan
+    assert np.isnan(kf.max_speed(u))
+
+
+def test_pressure_balances_a_gradient_force():
+    # A pure gradient force f = -grad(phi) with u = 0 is balanced by p = -phi.
+    s = _solver(32, 0.1, advection=False)
+    x, y = s.grid.coords()
+    X, Y = np.meshgrid(x, y)
+    h = s.grid.h
+    phi = np.cos(X) * np.sin(2 * Y)
+    s.f[0] = -(np.roll(phi, -1, 1) - np.roll(phi, 1, 1)) / (2 * h)
+    s.f[1] = -(np.roll(phi, -1, 0) - np.roll(phi, 1, 0)) / (2 * h)
+    p = s.pressure()
+    assert np.abs(p - (-phi + phi.mean())).max() < 1e-10

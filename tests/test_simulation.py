@@ -1,0 +1,99 @@
+"""Coupled runs: rest stays at rest, peristalsis pumps counterclockwise,
+impedance oscillates, divergence is a recorded result, output round-trips."""
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import sweepib
+from sweepib import cli, io
+from sweepib.scene import load_scene
+
+SCENES = Path(__file__).resolve().parents[1] / "sweeps" / "scenes"
+COARSE = {"grid.nx": 96, "grid.ny": 96, "solver.fft_planner": "FFTW_ESTIMATE"}
+
+
+def _scene(name, **kw):
+    return load_scene(SCENES / f"{name}.yaml", **{**COARSE, **kw})
+
+
+def test_tethered_racetrack_without_driving_stays_at_rest():
+    sc = sweepib.scene_from_dict({"grid": {"nx": 96, "ny": 96}, "mechanism": {"name": "passive"},
+                                  "time": {"periods": 0.05}, "solver": {"fft_planner": "FFTW_ESTIMATE"}})
+    ds = sweepib.simulate(sc)
+    assert ds.attrs["status"] == "ok"
+    assert np.abs(ds.u_section).max() < 1e-12
+    assert float(ds.tether.max()) < 1e-12
+    assert float(np.abs(ds.gap - 1).max()) < 1e-12
+
+
+@pytest.fixture(scope="module")
+def peristalsis_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("run") / "peri.nc"
+    sc = _scene("peristalsis", **{"time.periods": 1})
+    return sweepib.simulate(sc, output=out), out
+
+
+def test_peristalsis_pumps_counterclockwise(peristalsis_run):
+    ds, _ = peristalsis_run
+    assert ds.attrs["status"] == "ok"
+    assert float(ds.u_mean) > 0.5   # diameters per beat
+    assert ds.u_pulse.size == 1
+    # the contraction reaches the requested 80 % (gap 0.2 d) within 5 %
+    assert float(ds.gap.min()) == pytest.approx(0.2, abs=0.05)
+    # rigid walls stay within 1 % of d (also enforced by the monitor)
+    assert float(ds.tether.max()) < 0.01
+
+
+def test_output_file_round_trips_the_scene(peristalsis_run):
+    ds, path = peristalsis_run
+    back = io.read(path)
+    assert sweepib.scene_from_dataset(back) == sweepib.scene_from_dataset(ds)
+    for name in ("u_section", "u_mean", "u_pulse", "gap", "tether", "X"):
+        assert name in back
+    assert back.u_section.attrs["units"] == "1"
+    assert back.attrs["status"] == "ok" and back.attrs["sweepib_version"] == sweepib.__version__
+    assert not [p for p in path.parent.iterdir() if p.name.endswith(".tmp")]
+
+
+def test_impedance_oscillates_and_reports_its_sign():
+    ds = sweepib.simulate(_scene("impedance", **{"time.periods": 1}))
+    assert ds.attrs["status"] == "ok"
+    u = ds.u_section.values
+    # flow goes both ways within the beat, with a swing well above round-off
+    assert u.max() > 0 and u.min() < 0 and u.max() - u.min() > 0.02
+    sign = np.sign(float(ds.u_mean))
+    print(f"impedance Wo=1: u_mean = {float(ds.u_mean):+.4f} (sign {sign:+.0f})")
+    assert np.isfinite(float(ds.u_mean))
+
+
+def test_divergence_is_a_result_with_partial_output(tmp_path):
+    out = tmp_path / "bad.nc"
+    sc = _scene("peristalsis", **{"time.periods": 0.2, "time.dt": 1e-3})
+    ds = sweepib.simulate(sc, output=out)
+    a = ds.attrs
+    assert a["status"] == "diverged"
+    assert a["reason"] and a["fail_where"]
+    assert a["steps"] <= 10            # caught within a few steps
+    back = io.read(out)
+    assert back.attrs["status"] == "diverged" and back.sizes["time"] >= 1
+
+
+def test_cli_run_writes_netcdf(tmp_path, capsys):
+    out = tmp_path / "cli.nc"
+    rc = cli.main(["run", str(SCENES / "impedance.yaml"), "--set", "grid.nx=64", "--set", "grid.ny=64",
+                   "--set", "time.periods=0.05", "-q", "-o", str(out)])
+    assert rc == 0 and out.exists()
+    assert "status=ok" in capsys.readouterr().out
+
+
+def test_optional_fields_only_when_asked():
+    sc = sweepib.scene_from_dict({"grid": {"nx": 64, "ny": 64}, "time": {"periods": 0.1},
+                                  "outputs": {"fields": ["vorticity", "tracers", "pressure"],
+                                              "snapshots_per_period": 20, "n_tracers": 50},
+                                  "solver": {"fft_planner": "FFTW_ESTIMATE"}})
+    ds = sweepib.simulate(sc)
+    assert ds.sizes["snap"] == 2 and ds.vorticity.shape == (2, 64, 64) and ds.tracers.shape == (2, 50, 2)
+    assert np.isfinite(ds.pressure).all()
+    plain = sweepib.simulate(sc.replace(**{"outputs.fields": []}))
+    assert "vorticity" not in plain and "snap" not in plain.dims
