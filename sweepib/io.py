@@ -25,6 +25,7 @@ _LONG = {
     "u_pulse": ("1", "u_section averaged over each complete period"),
     "gap": ("1", "heart-wall gap / d at each heart station"),
     "gap_min": ("1", "minimum heart-wall gap / d"),
+    "contraction_pulse": ("1", "peak contraction (1 - min gap / d) in each complete period"),
     "tether": ("1", "max rigid-wall drift from its targets / d"),
     "X": ("m", "boundary point positions"),
     "vorticity": ("1/s", "vorticity"),
@@ -34,9 +35,18 @@ _LONG = {
 }
 
 
-def _attrs(name):
-    units, long = _LONG.get(name, ("", name))
+def _attrs(name, variables=None):
+    if variables and name in variables:
+        _, units, long = variables[name]
+    else:
+        units, long = _LONG.get(name, ("", name))
     return {"units": units, "long_name": long}
+
+
+def _dims(name, ndim, variables, leading=()):
+    if name in variables:
+        return variables[name][0]
+    return tuple(leading) + tuple(f"{name}_dim{i}" for i in range(len(leading), ndim))
 
 
 def to_dataset(record) -> xr.Dataset:
@@ -53,24 +63,19 @@ def to_dataset(record) -> xr.Dataset:
             data[name] = (("time", "station"), arr, _attrs(name))
             data["gap_min"] = (("time",), arr.min(axis=1) if arr.size else arr.reshape(0),
                                _attrs("gap_min"))
-        elif arr.ndim == 1:
-            data[name] = (("time",), arr, _attrs(name))
         else:
-            dims = ("time",) + tuple(f"{name}_dim{i}" for i in range(1, arr.ndim))
-            data[name] = (dims, arr, _attrs(name))
-    extra_coords = record.attrs.pop("_coords", {})
-    for name, (dims, arr, at) in extra_coords.items():
+            data[name] = (_dims(name, arr.ndim, record.variables, ("time",)), arr,
+                          _attrs(name, record.variables))
+    for name, (dims, arr, at) in record.coords.items():
         coords[name] = (dims, arr, at)
     for name, value in record.summary.items():
         value = np.asarray(value)
-        if name == "u_pulse":
+        if name in ("u_pulse", "contraction_pulse"):
             data[name] = (("pulse",), value, _attrs(name))
             coords["pulse"] = ("pulse", np.arange(len(value)), {"long_name": "period index"})
-        elif isinstance(value, np.ndarray) and value.ndim == 0:
-            data[name] = ((), value, _attrs(name))
         else:
-            dims = getattr(record, "summary_dims", {}).get(name)
-            data[name] = (dims or tuple(f"{name}_dim{i}" for i in range(value.ndim)), value, _attrs(name))
+            data[name] = (_dims(name, value.ndim, record.variables), value,
+                          _attrs(name, record.variables))
     snaps = {k: np.asarray(v) for k, v in record.snapshots.items()}
     if snaps:
         coords["snap_time"] = ("snap", snaps.pop("t"), {"units": "1", "long_name": "t / T of snapshot"})
@@ -124,3 +129,136 @@ def read(path) -> xr.Dataset:
 def scene_from_dataset(ds: xr.Dataset):
     """Rebuild the Scene that produced a run dataset."""
     return scene_from_yaml(ds.attrs["scene"])
+
+
+# ---------------------------------------------------------------------------
+# Sweep cubes (used by sweepib.sweep, which does not import xarray)
+# ---------------------------------------------------------------------------
+
+#: Run attributes copied into a cube as variables on the sweep dims.
+CUBE_ATTRS = {
+    "wall_time": ("s", "time-stepping wall time of the job"),
+    "setup_time": ("s", "model set-up time (FFTW plans, structure)"),
+    "startup_time": ("s", "job wall time outside the time loop (imports, set-up, numba cache load)"),
+    "job_time": ("s", "wall time of the whole job in its worker"),
+    "dt": ("s", "time step"),
+    "steps": ("1", "time steps taken"),
+    "min_gap": ("1", "minimum heart-wall gap / d over the run"),
+    "max_tether_drift": ("1", "max rigid-wall drift / d over the run"),
+}
+_RAGGED = ("pulse", "beat")  # per-period dims, padded with NaN to the longest job
+
+
+def read_attrs(path) -> dict | None:
+    """Global attributes of a NetCDF file, or None if it cannot be read."""
+    try:
+        with xr.open_dataset(path, engine="netcdf4") as ds:
+            return dict(ds.attrs)
+    except (OSError, ValueError, RuntimeError):
+        return None
+
+
+def failed_dataset(scene, reason: str) -> xr.Dataset:
+    """A stub result for a run that crashed before it produced a record."""
+    attrs = dict(status="failed", reason=reason, fail_time=np.nan, fail_where="", wall_time=np.nan,
+                 setup_time=np.nan, scene=scene.to_yaml(), scene_digest=scene.digest(),
+                 sweepib_version=__version__, mechanism=scene.mechanism.name)
+    return xr.Dataset({"u_mean": ((), np.nan, _attrs("u_mean"))}, attrs=attrs)
+
+
+def _small_vars(path) -> xr.Dataset:
+    """A job file's scalars, time series and per-period values (not X, gap ...)."""
+    with xr.open_dataset(path, engine="netcdf4") as ds:
+        keep = [n for n, v in ds.data_vars.items()
+                if v.dims == () or (v.ndim == 1 and v.dims[0] in ("time",) + _RAGGED)]
+        return ds[keep].load()
+
+
+def build_cube(dims, extra, cells, attrs) -> xr.Dataset:
+    """Assemble job results into one labelled Dataset.
+
+    Parameters
+    ----------
+    dims : list of (name, values, attrs)
+        The sweep axes in order; the cube's leading dims.
+    extra : list of (name, dim, values, attrs)
+        Non-dimension coordinates (the other keys of ``zip`` groups).
+    cells : list of (index, digest, path)
+        One per job: its position in the cube and its result file (which
+        may not exist yet: status ``missing``). Points of the cube without a
+        cell were excluded (status ``excluded``).
+    attrs : dict
+        Global attributes (the sweep file ...).
+
+    Every scalar of the job files becomes a variable on ``dims``, every
+    ``time`` series a variable on ``dims + (time,)`` with the time axis (t/T)
+    aligned across jobs (NaN where a job has no sample, e.g. after it
+    diverged), ``pulse`` / ``beat`` values are padded with NaN.
+    """
+    names = [d for d, _, _ in dims]
+    shape = tuple(len(v) for _, v, _ in dims)
+    status = np.full(shape, "excluded", dtype=object)
+    reason = np.full(shape, "", dtype=object)
+    digest = np.full(shape, "", dtype=object)
+    scal = {k: np.full(shape, np.nan) for k in CUBE_ATTRS}
+    found: dict[str, dict] = {}      # var name -> {index: DataArray}
+    var_attrs: dict[str, dict] = {}
+    for index, dig, path in cells:
+        digest[index] = dig
+        if not Path(path).exists():
+            status[index] = "missing"
+            continue
+        ds = _small_vars(path)
+        status[index] = ds.attrs.get("status", "unknown")
+        reason[index] = ds.attrs.get("reason", "")
+        for k in CUBE_ATTRS:
+            if k in ds.attrs:
+                scal[k][index] = float(ds.attrs[k])
+        for name, v in ds.data_vars.items():
+            found.setdefault(name, {})[index] = v
+            var_attrs.setdefault(name, dict(v.attrs))
+
+    coords = {d: (d, np.asarray(v), a) for d, v, a in dims}
+    for name, dim, values, a in extra:
+        coords[name] = (dim, np.asarray(values), a)
+    data = {}
+    times = [np.round(v["time"].values, 9) for per in found.values() for v in per.values() if v.dims == ("time",)]
+    t_all = np.unique(np.concatenate(times)) if times else np.zeros(0)
+    if len(t_all):
+        coords["time"] = ("time", t_all, {"units": "1", "long_name": "t / T"})
+    ragged_len = {}
+    for name, per in found.items():
+        d0 = next(iter(per.values())).dims
+        if d0 == ():
+            arr = np.full(shape, np.nan)
+            for index, v in per.items():
+                arr[index] = float(v)
+            data[name] = (names, arr, var_attrs[name])
+        elif d0 == ("time",):
+            arr = np.full(shape + (len(t_all),), np.nan)
+            for index, v in per.items():
+                pos = np.searchsorted(t_all, np.round(v["time"].values, 9))
+                arr[index + (pos,)] = v.values
+            data[name] = (names + ["time"], arr, var_attrs[name])
+        else:
+            dim = d0[0]
+            n = max(v.size for v in per.values())
+            ragged_len[dim] = max(ragged_len.get(dim, 0), n)
+            arr = np.full(shape + (n,), np.nan)
+            for index, v in per.items():
+                arr[index + (slice(0, v.size),)] = v.values
+            data[name] = (names + [dim], arr, var_attrs[name])
+    for dim, n in ragged_len.items():   # pad every per-period variable to a common length
+        coords[dim] = (dim, np.arange(n), {"long_name": "period index" if dim == "pulse" else f"{dim} index"})
+        for name, (dd, arr, a) in list(data.items()):
+            if dd[-1] == dim and arr.shape[-1] < n:
+                pad = np.full(arr.shape[:-1] + (n - arr.shape[-1],), np.nan)
+                data[name] = (dd, np.concatenate([arr, pad], axis=-1), a)
+    for k, (units, long) in CUBE_ATTRS.items():
+        data[k] = (names, scal[k], {"units": units, "long_name": long})
+    data["status"] = (names, status.astype(str), {
+        "long_name": "job status: ok, diverged, failed, interrupted, missing (not run), excluded"})
+    data["reason"] = (names, reason.astype(str), {"long_name": "why the job did not finish ok"})
+    data["job"] = (names, digest.astype(str), {"long_name": "job digest: the job file is <jobs_folder>/<job>.nc"})
+    attrs = dict(attrs, sweepib_version=__version__)
+    return xr.Dataset(data, coords=coords, attrs=attrs)

@@ -40,7 +40,7 @@ class Model:
             self.forces.append(BeamForce(st.beams, st.beam_C0, sp.k_beam, st.ds))
         self.mechanism = get_mechanism(scene.mechanism.name)(scene, st)
         self.forces += self.mechanism.forces
-        self.k_max = max(max_stiffness(self.forces, st.ds), getattr(self.mechanism, "k_max", 0.0))
+        self.k_max = max(max_stiffness(self.forces, self.grid.h), getattr(self.mechanism, "k_max", 0.0))
         self.dt, self.steps_per_sample = choose_dt(scene, self.k_max)
         self.t = 0.0
         self.step_count = 0

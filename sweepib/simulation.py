@@ -26,6 +26,8 @@ class RunRecord:
     snapshots: dict = field(default_factory=dict)   # name -> list per snapshot
     summary: dict = field(default_factory=dict)     # name -> array / scalar
     attrs: dict = field(default_factory=dict)
+    variables: dict = field(default_factory=dict)   # name -> (dims, units, long_name) of extra variables
+    coords: dict = field(default_factory=dict)      # name -> (dims, values, attrs)
 
 
 class Simulation:
@@ -51,6 +53,8 @@ class Simulation:
         self.every_sample = self.model.steps_per_sample
         self.every_snapshot = max(1, int(round(scene.period / out.snapshots_per_period / self.model.dt)))
         self.record = RunRecord(scene)
+        self.record.variables.update(self.model.mechanism.variables)
+        self.record.coords.update(self.model.mechanism.coords())
         if "tracers" in out.fields:
             self.model.add_tracers(self._seed_tracers())
 
@@ -76,7 +80,7 @@ class Simulation:
         s.setdefault("tether", []).append(p.tether())
         if self.scene.outputs.boundary:
             s.setdefault("X", []).append(m.X.astype(np.float32))
-        for name, value in m.mechanism.record().items():
+        for name, value in m.mechanism.record(m.X).items():
             s.setdefault(name, []).append(value)
 
     def _snapshot(self):
@@ -140,8 +144,12 @@ class Simulation:
         full = int(math.floor(t[-1] + 1e-9)) if len(t) else 0
         rec.summary["u_pulse"] = pm
         rec.summary["u_mean"] = float(np.nanmean(pm)) if len(pm) else (float(u[1:].mean()) if len(u) > 1 else np.nan)
-        rec.summary.update(m.mechanism.summary())
         g = np.asarray(s.get("gap", []))
+        if len(pm):
+            gmin = g.min(axis=1)
+            rec.summary["contraction_pulse"] = np.array(
+                [1 - gmin[(t > k) & (t <= k + 1 + 1e-9)].min() for k in range(len(pm))])
+        rec.summary.update(m.mechanism.summary())
         rec.attrs.update(
             status=status,
             reason=failure.reason if failure else "",
@@ -159,6 +167,7 @@ class Simulation:
             fft_forward=m.fluid.fft_count[0], fft_inverse=m.fluid.fft_count[1],
             k_max=m.k_max,
         )
+        rec.attrs.update(m.mechanism.attrs())
         if status != "ok":
             log.warning("run %s at t/T=%.4g: %s (%s)", status, rec.attrs["fail_time"],
                         rec.attrs["reason"], rec.attrs["fail_where"])

@@ -18,6 +18,7 @@ class Mechanism:
     name = ""
     pericardium_default = False
     Params = None
+    variables: dict = {}  # name -> (dims, units, long_name) of what record()/summary() return
 
     @classmethod
     def validate(cls, scene) -> None:
@@ -30,8 +31,16 @@ class Mechanism:
     def update(self, t: float, X: np.ndarray) -> None:
         """Set targets / stiffnesses for time t (s)."""
 
-    def record(self) -> dict:
-        """Per-output-sample diagnostics of the mechanism (name -> array)."""
+    def coords(self) -> dict:
+        """Extra dataset coordinates: name -> (dims, values, attrs)."""
+        return {}
+
+    def record(self, X: np.ndarray) -> dict:
+        """Per-output-sample diagnostics at positions X (name -> array)."""
+        return {}
+
+    def attrs(self) -> dict:
+        """Scalar facts for the dataset attributes."""
         return {}
 
     def summary(self) -> dict:

@@ -16,7 +16,7 @@ structure:
   ds_factor: 0.5   # ds = h / 2
   k_target: 3.24e6 # N/m^3 (paper's Table 1 value read as per-length tether stiffness)
   k_spring: 5.6e-7 # N/m  = paper's 3.24e6 x ds^2 at the paper's grid (ds = 4.17e-7 m)
-  k_beam: 1.0e-19  # N m  = paper's 3.24e6 x ds^4 at the paper's grid
+  k_beam: 1.0e-17  # N m: calibrated so the passive heart wall reopens within a beat after an 80 % contraction (docs/calibration.md)
   contraction: 0.8
   pericardium_gap: 0.7
 time:

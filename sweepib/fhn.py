@@ -1,0 +1,405 @@
+"""FitzHugh–Nagumo excitable cable (SPEC §5, neuromechanical mechanism).
+
+Model, dimensionless::
+
+    v_t = D v_xx + v (1 - v)(v - a) - w + I(x, t)
+    w_t = eps (v - gamma w)
+
+with no-flux ends, explicit Euler in time and centred differences in space
+(the paper's scheme), on a node-centred grid ``x_i = i dx``, ``i = 0 .. n-1``,
+``dx = length / (n - 1)``; node 0 sits at the inflow end (s = 0).
+
+Units
+-----
+Everything here is dimensionless: potential ``v`` and recovery ``w`` are pure
+numbers (rest 0, excited ~1); the cable coordinate ``x`` is in FHN length
+units, time ``t`` in FHN time units, ``D`` in length² / time, speeds in
+length / time. The caller maps to SI with one length scale ``ell`` (m per
+FHN length, normally ``L_section / length``) and one time scale ``tau``
+(s per FHN time): ``s = ell x``, ``t_phys = tau t``, ``c_phys = c ell / tau``.
+In the ``coupled`` conduction mode ``tau = T / stimulus_period`` (FHN time
+scales with the period); in ``constant`` mode ``tau`` is fixed at its 1 Hz
+value and only ``stimulus_period = T / tau`` changes.
+
+Defaults
+--------
+``eps = 0.005`` deviates from SPEC §5 (which says 0.1) on purpose: with
+``a = 0.1, gamma = 0.5`` this cable supports a travelling pulse only for
+``eps`` below about 0.011 (measured here: 0.01 propagates at 0.74 of the
+bistable speed, 0.0125 and above decay to rest whatever the stimulus; the
+existence limit is independent of ``D``, which only rescales length). SPEC §5
+asks for a pulse that fires one travelling wave each way, so the default
+keeps ``a`` and ``gamma`` and takes ``eps`` a factor two inside the limit:
+the pulse then runs at 0.91 of ``front_speed_bistable``, peaks at v ≈ 0.92,
+stays above v = 0.5 for about 32 time units and is refractory for about
+160-170 time units. ``tests/test_fhn.py`` pins the failure at ``eps = 0.1``.
+
+``D = 100`` is mid-range of SPEC's 30-220. ``length = 2000`` holds about
+140 front widths ``sqrt(2 D)``, so the pulse (v > 0.5 over about 170 length
+units) is a localised contraction travelling along the section rather than
+the whole section firing at once, and the conduction time is long compared
+with the refractory time (1:1 capture needs a period of at least about 170):
+with the pacemaker at 0.2 the fronts reach the inflow end after about 70 and
+the outflow end after about 300 time units, so ``stimulus_period = 480``
+puts the far arrival at 0.63 of the period (SPEC: 0.6-0.8 T). Taking that as
+the 1 Hz value of the ``constant`` mode, 2.2 Hz (period 218) still captures
+1:1 with a new wave starting before the last one ends (arrival 1.46
+periods), and 0.3 Hz leaves the tube at rest for most of the beat.
+``n_nodes = 1001`` (dx = 2, 7 nodes per front width) gives a front-speed
+error of 0.11 % at D = 100 (0.36 % at D = 30, 0.05 % at D = 220; second
+order in dx, see tests). The pacemaker patch, 0.025 of the length (50
+units: 5 diffusion lengths ``sqrt(D)`` at D = 100, 3.4 at D = 220), is wide
+enough to nucleate a front over the whole D range, and ``I = 0.5`` for 5
+time units drives it well above threshold (1 time unit suffices, 0.6 does
+not). A fluid step of 3e-5 T is about 0.015 FHN time units: one or two
+sub-steps (``dt_sub_max`` = 0.01 at the defaults).
+"""
+
+import math
+
+import numpy as np
+
+from sweepib.kernels.fhn import fhn_substeps_tracked, sample_linear
+
+__all__ = [
+    "FHNCable",
+    "front_speed_bistable",
+    "front_speeds",
+    "arrival_times",
+]
+
+
+def front_speed_bistable(D, a):
+    """Analytic front speed of the bistable cable (eps = 0).
+
+    ``v_t = D v_xx + v (1 - v)(v - a)`` has a travelling front of speed
+    ``c = sqrt(D / 2) (1 - 2 a)`` into the rest state (for ``a < 1/2``).
+
+    Parameters
+    ----------
+    D : float
+        Diffusivity, FHN length² / FHN time.
+    a : float
+        Threshold, dimensionless.
+
+    Returns
+    -------
+    float
+        Speed, FHN length / FHN time.
+    """
+    return math.sqrt(D / 2.0) * (1.0 - 2.0 * a)
+
+
+class FHNCable:
+    """One FitzHugh–Nagumo cable with a periodic pacemaker.
+
+    Parameters
+    ----------
+    n_nodes : int
+        Grid nodes, both ends included (``dx = length / (n_nodes - 1)``).
+    length : float
+        Cable length, FHN length units.
+    D : float
+        Diffusivity, FHN length² / FHN time.
+    a, eps, gamma : float
+        Threshold, recovery rate, recovery decay (dimensionless). See the
+        module docstring for why ``eps`` defaults to 0.005, not 0.1.
+    pacemaker : float
+        Centre of the pacemaker patch, fraction of ``length`` from node 0.
+    patch_width : float
+        Width of the patch, fraction of ``length``; nodes with
+        ``|x - x_pacemaker| <= patch_width * length / 2`` receive current.
+    stimulus : float
+        Pacemaker current ``I`` inside the patch, dimensionless.
+    stimulus_duration : float
+        Length of each stimulus window, FHN time.
+    stimulus_period : float
+        Time between stimulus onsets, FHN time (``math.inf``: fire once).
+    first_stimulus : float
+        Onset of the first window, FHN time. Windows are
+        ``[first + k period, first + k period + duration)``, k = 0, 1, ...
+    threshold : float
+        A node activates when v crosses it upwards.
+    safety : float
+        Fraction of the diffusive Euler limit used for the sub-step.
+    dt_reaction_max : float
+        Upper bound on the sub-step from the reaction terms, FHN time.
+
+    Attributes
+    ----------
+    x : (n_nodes,) float64, FHN length
+        Node positions.
+    v, w : (n_nodes,) float64, dimensionless
+        State; start at rest (0).
+    t : float, FHN time
+        Clock.
+    dt_sub_max : float, FHN time
+        Largest sub-step allowed (see ``advance``).
+    n_substeps : int
+        Sub-steps taken by the most recent ``advance`` call.
+    n_substeps_total : int
+        Sub-steps taken since construction.
+    last_activation : (n_nodes,) float64, FHN time
+        Most recent upward threshold crossing per node, NaN before the first.
+    n_activations : (n_nodes,) int64
+        Upward crossings per node since construction.
+    """
+
+    def __init__(self, n_nodes=1001, length=2000.0, D=100.0, a=0.1, eps=0.005,
+                 gamma=0.5, pacemaker=0.2, patch_width=0.025, stimulus=0.5,
+                 stimulus_duration=5.0, stimulus_period=480.0,
+                 first_stimulus=0.0, threshold=0.5, safety=0.5,
+                 dt_reaction_max=0.05):
+        if n_nodes < 3:
+            raise ValueError(f"n_nodes must be >= 3, got {n_nodes}")
+        if not (length > 0 and D > 0):
+            raise ValueError("length and D must be positive")
+        if not 0.0 <= pacemaker <= 1.0:
+            raise ValueError(f"pacemaker must be a fraction of the length, got {pacemaker}")
+        if not stimulus_duration >= 0:
+            raise ValueError("stimulus_duration must be >= 0")
+        if not stimulus_period > stimulus_duration:
+            raise ValueError("stimulus_period must exceed stimulus_duration")
+        if not 0.0 < safety <= 1.0:
+            raise ValueError(f"safety must be in (0, 1], got {safety}")
+        if not dt_reaction_max > 0:
+            raise ValueError("dt_reaction_max must be positive")
+
+        self.n_nodes = int(n_nodes)
+        self.length = float(length)
+        self.D, self.a, self.eps, self.gamma = float(D), float(a), float(eps), float(gamma)
+        self.dx = self.length / (self.n_nodes - 1)
+        self.x = self.dx * np.arange(self.n_nodes)
+        self.x_pacemaker = pacemaker * self.length
+        self.stimulus_duration = float(stimulus_duration)
+        self.stimulus_period = float(stimulus_period)
+        self.first_stimulus = float(first_stimulus)
+        self.threshold = float(threshold)
+        # Explicit Euler on D v_xx is stable for dt <= dx²/(2D); the reaction
+        # has |f'(v)| <= ~1.5 on the orbit (Euler-stable below ~1.3), so the
+        # reaction cap is about accuracy: 0.05 keeps the Euler error per
+        # upstroke at the percent level when the grid is coarse or D small.
+        self.dt_sub_max = min(safety * self.dx ** 2 / (2.0 * self.D),
+                              float(dt_reaction_max))
+
+        in_patch = np.abs(self.x - self.x_pacemaker) <= 0.5 * patch_width * self.length
+        if not in_patch.any():
+            raise ValueError("pacemaker patch covers no node; widen it or refine the grid")
+        self.patch = in_patch
+        # Earliest time after onset a wave can reach each node: no front
+        # outruns 1.2 x the bistable speed for long (launch overshoot is
+        # < 10 % and decays within ~5 sqrt(D); pulses with eps > 0 are
+        # slower), and the no-flux speed-up only acts on the last ~6 sqrt(D).
+        c_max = 1.2 * front_speed_bistable(self.D, self.a)
+        dist = np.abs(self.x - self.x_pacemaker) - 0.5 * patch_width * self.length
+        dist = np.maximum(dist - 6.0 * math.sqrt(self.D), 0.0)
+        self._earliest_arrival = dist / c_max if c_max > 0 else np.zeros(self.n_nodes)
+        self._I_on = np.where(in_patch, float(stimulus), 0.0)
+        self._I_off = np.zeros(self.n_nodes)
+
+        self.v = np.zeros(self.n_nodes)
+        self.w = np.zeros(self.n_nodes)
+        self._v_tmp = np.empty(self.n_nodes)
+        self._w_tmp = np.empty(self.n_nodes)
+        self.t = 0.0
+        self.n_substeps = 0
+        self.n_substeps_total = 0
+        self.last_activation = np.full(self.n_nodes, np.nan)
+        self.n_activations = np.zeros(self.n_nodes, dtype=np.int64)
+        self._beat_times = []   # per beat: (n_nodes,) first activation time
+        self._beat_counts = []  # per beat: (n_nodes,) activations
+
+    # -- stimulus ---------------------------------------------------------
+
+    def _window(self, t):
+        """(on, t_edge): stimulus state at t and the next time it changes."""
+        t1, P, dur = self.first_stimulus, self.stimulus_period, self.stimulus_duration
+        if t < t1:
+            return False, t1
+        if not math.isfinite(P):  # single stimulus (0 * inf would be NaN)
+            return (True, t1 + dur) if t < t1 + dur else (False, math.inf)
+        k = math.floor((t - t1) / P)
+        while True:
+            start = t1 + k * P
+            if t < start + dur:
+                if t >= start:
+                    return True, start + dur
+                return False, start
+            if start + P > t:
+                return False, start + P
+            k += 1  # round-off put t at or past the next onset
+
+    def stimulus_on(self, t=None):
+        """True when the pacemaker current is on at time t (default: now)."""
+        return self._window(self.t if t is None else t)[0]
+
+    # -- time stepping ----------------------------------------------------
+
+    def advance(self, dt):
+        """Advance the cable by ``dt`` FHN time units.
+
+        The interval is split at stimulus on/off edges, so each window
+        delivers exactly ``stimulus * stimulus_duration`` whatever ``dt``.
+        Each piece of length h takes ``n = ceil(h / dt_sub_max)`` equal
+        Euler sub-steps, with::
+
+            dt_sub_max = min(safety * dx² / (2 D), dt_reaction_max)
+
+        (diffusive stability limit times a safety factor, and a cap from the
+        reaction time scale). ``n_substeps`` records the count for this call.
+        Upward threshold crossings are timed inside the sub-step. A crossing
+        at node i is credited to the latest beat k whose wave could have got
+        there: ``first_stimulus + k period + d_i / c_max <= t_cross``, with
+        ``d_i`` the distance from the patch edge less ``6 sqrt(D)`` and
+        ``c_max = 1.2 * front_speed_bistable(D, a)``. Waves do not overtake
+        in 1D, so this is exact unless a wave arrives later than that bound
+        by a whole period (a pulse at 0.9 c0 lags it by 0.27 d/c0).
+        Several crossings of one node inside a single ``advance`` call keep
+        only the last time (counts stay right).
+        """
+        if not dt >= 0:
+            raise ValueError(f"dt must be >= 0, got {dt}")
+        t_end = self.t + dt
+        count_before = self.n_activations.copy()
+        n_total = 0
+        t = self.t
+        while t < t_end:
+            on, edge = self._window(t)
+            seg_end = min(edge, t_end)
+            h = seg_end - t
+            n_sub = max(1, math.ceil(h / self.dt_sub_max))
+            fhn_substeps_tracked(
+                self.v, self.w, self._v_tmp, self._w_tmp,
+                self._I_on if on else self._I_off,
+                self.D, self.a, self.eps, self.gamma, self.dx,
+                h / n_sub, n_sub, t, self.threshold,
+                self.last_activation, self.n_activations)
+            n_total += n_sub
+            t = seg_end
+        self.t = t_end
+        self.n_substeps = n_total
+        self.n_substeps_total += n_total
+        new = self.n_activations - count_before
+        if new.any():
+            self._record_beats(np.flatnonzero(new), new)
+
+    def _record_beats(self, nodes, new):
+        # A crossing belongs to the latest beat whose wave could already have
+        # reached the node, so a slow wave still travelling when the next
+        # stimulus fires is not credited to the next beat.
+        t_c = self.last_activation[nodes] - self._earliest_arrival[nodes]
+        if math.isfinite(self.stimulus_period):
+            beats = np.floor((t_c - self.first_stimulus) / self.stimulus_period).astype(int)
+        else:
+            beats = np.where(t_c >= self.first_stimulus, 0, -1)
+        for b in np.unique(beats):
+            if b < 0:
+                continue  # before the first stimulus (e.g. a seeded state)
+            while len(self._beat_times) <= b:
+                self._beat_times.append(np.full(self.n_nodes, np.nan))
+                self._beat_counts.append(np.zeros(self.n_nodes, dtype=np.int64))
+            sel = nodes[beats == b]
+            times = self._beat_times[b]
+            first = np.isnan(times[sel])
+            times[sel[first]] = self.last_activation[sel[first]]
+            self._beat_counts[b][sel] += new[sel]
+
+    # -- diagnostics ------------------------------------------------------
+
+    @property
+    def beat_activation_times(self):
+        """(n_beats, n_nodes) float64, FHN time: first activation per beat, NaN if none."""
+        if not self._beat_times:
+            return np.empty((0, self.n_nodes))
+        return np.array(self._beat_times)
+
+    @property
+    def beat_activation_counts(self):
+        """(n_beats, n_nodes) int64: upward threshold crossings per node per beat."""
+        if not self._beat_counts:
+            return np.empty((0, self.n_nodes), dtype=np.int64)
+        return np.array(self._beat_counts)
+
+    def v_at(self, s, out=None):
+        """Potential interpolated linearly at cable positions s.
+
+        Parameters
+        ----------
+        s : (m,) float64, FHN length
+            Positions along the cable (clamped to ``[0, length]``).
+        out : (m,) float64, optional
+            Preallocated output; pass it in the time loop to avoid allocation.
+
+        Returns
+        -------
+        (m,) float64, dimensionless
+        """
+        s = np.asarray(s, dtype=np.float64)
+        if out is None:
+            out = np.empty(s.shape)
+        sample_linear(self.v, self.dx, s, out)
+        return out
+
+
+def _fit_speed(x, t):
+    if x.size < 2 or not np.all(np.isfinite(t)):
+        return np.nan
+    slope = np.polyfit(x, t, 1)[0]
+    return abs(1.0 / slope) if slope != 0 else np.nan
+
+
+def front_speeds(t_act, x, x_pacemaker, skip_near=None, skip_far=None):
+    """Conduction velocity of the two fronts from activation times.
+
+    Fits activation time against position by least squares on each side of
+    the pacemaker; the speed is the inverse slope. Near the pacemaker the
+    front is still relaxing from the stimulus (about 15 sqrt(D) past the
+    patch edge for 0.1 % accuracy) and within about 6 sqrt(D) of a no-flux
+    end it speeds up, so a steady-speed measurement must skip both.
+
+    Parameters
+    ----------
+    t_act : (n,) float64, FHN time
+        Activation time per node for one beat (e.g. a row of
+        ``FHNCable.beat_activation_times``).
+    x : (n,) float64, FHN length
+        Node positions, increasing.
+    x_pacemaker : float, FHN length
+    skip_near, skip_far : float, FHN length, optional
+        Distance dropped next to the pacemaker and next to each end;
+        default 25 % and 10 % of that side's length (a mean conduction
+        velocity, not a steady-front one, on short sides).
+
+    Returns
+    -------
+    c_left, c_right : float, FHN length / FHN time
+        Positive speeds of the front going to node 0 and to node n-1; NaN
+        when the fit window is empty or has a node that never activated.
+    """
+    t_act = np.asarray(t_act, dtype=np.float64)
+    x = np.asarray(x, dtype=np.float64)
+    speeds = []
+    for end in (x[0], x[-1]):
+        side = abs(x_pacemaker - end)
+        near = 0.25 * side if skip_near is None else skip_near
+        far = 0.1 * side if skip_far is None else skip_far
+        dist_p = np.abs(x - x_pacemaker)
+        on_side = (x <= x_pacemaker) if end == x[0] else (x >= x_pacemaker)
+        sel = on_side & (dist_p >= near) & (dist_p <= side - far)
+        speeds.append(_fit_speed(x[sel], t_act[sel]))
+    return speeds[0], speeds[1]
+
+
+def arrival_times(t_act):
+    """Activation time at the inflow end (node 0) and outflow end (node n-1).
+
+    Parameters
+    ----------
+    t_act : (n,) float64, FHN time
+
+    Returns
+    -------
+    t_left, t_right : float, FHN time (NaN if that end never activated)
+    """
+    t_act = np.asarray(t_act, dtype=np.float64)
+    return float(t_act[0]), float(t_act[-1])

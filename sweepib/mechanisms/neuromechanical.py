@@ -1,0 +1,149 @@
+"""Neuromechanical pumping: a FitzHugh-Nagumo action potential from an
+off-centre pacemaker sets the stiffness of muscle springs joining facing
+heart-wall points (SPEC section 5). The wall is otherwise passive.
+
+One FHN cable spans the heart section, s in [0, L]. Scales: length
+ell = L / fhn_length (m per FHN length unit); time tau (s per FHN time unit)
+= T / fhn_period in ``coupled`` mode (conduction keeps pace with the beat),
+fixed at (1 / f_ref) / fhn_period in ``constant`` mode (only the pacemaker
+period T / tau changes). Muscle stiffness k_e = k_muscle max(v, 0)^4 on a
+spring of rest length (1 - c) d.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import SceneError
+from ..fhn import FHNCable, front_speeds
+from ..forces import MuscleForce
+from . import register
+from .base import Mechanism
+
+
+def _f(default, lo, hi, doc="", lo_open=True, hi_open=False):
+    return field(default=default, metadata=dict(range=(lo, hi, lo_open, hi_open), doc=doc))
+
+
+@dataclass(frozen=True)
+class NeuromechanicalParams:
+    conduction: str = field(default="coupled", metadata=dict(
+        choices=("coupled", "constant"),
+        doc="coupled: FHN clock scales with the period; constant: fixed at its f_ref value"))
+    f_ref: float = _f(1.0, 0, 1000, "frequency (Hz) whose period fixes the constant-mode clock")
+    pacemaker: float = _f(0.2, 0, 1, "pacemaker centre / L", hi_open=True)
+    patch_width: float = _f(0.025, 0, 0.5, "pacemaker patch width / L")
+    k_muscle: float = _f(4.0e3, 0, math.inf, "muscle stiffness k_m, N/m^3 (docs/calibration.md)", lo_open=False)
+    D: float = _f(100.0, 0, 1e4, "FHN diffusivity (FHN length^2 / FHN time)")
+    a: float = _f(0.1, 0, 0.5, "FHN threshold", hi_open=True)
+    eps: float = _f(0.005, 0, 1, "FHN recovery rate (see sweepib.fhn for why not 0.1)")
+    gamma: float = _f(0.5, 0, 100, "FHN recovery decay")
+    fhn_nodes: int = _f(1001, 3, 100000, "FHN grid nodes along the section")
+    fhn_length: float = _f(2000.0, 0, 1e7, "section length in FHN length units")
+    fhn_period: float = _f(480.0, 0, 1e7, "FHN time units per period (at f_ref in constant mode)")
+    stimulus: float = _f(0.5, 0, 100, "pacemaker current I")
+    stimulus_duration: float = _f(5.0, 0, 1e6, "stimulus window, FHN time units")
+
+
+@register
+class Neuromechanical(Mechanism):
+    name = "neuromechanical"
+    Params = NeuromechanicalParams
+    pericardium_default = True
+    variables = {
+        "v": (("time", "fhn_node"), "1", "FHN potential v along the heart section"),
+        "w": (("time", "fhn_node"), "1", "FHN recovery variable w"),
+        "muscle_force": (("time",), "N/m", "total muscle tension (sum of |force| x ds over pairs)"),
+        "activation_time": (("beat", "fhn_node"), "1", "first activation (v up through 0.5) per beat, t/T"),
+        "cv_inflow": (("beat",), "m/s", "conduction velocity of the front toward the inflow end"),
+        "cv_outflow": (("beat",), "m/s", "conduction velocity of the front toward the outflow end"),
+        "arrival_inflow": (("beat",), "1", "activation time of the inflow end, t/T after the beat's onset"),
+        "arrival_outflow": (("beat",), "1", "activation time of the outflow end, t/T after the beat's onset"),
+    }
+
+    @classmethod
+    def validate(cls, scene):
+        p = scene.mechanism.params
+        if not (0.5 * p.patch_width < p.pacemaker < 1 - 0.5 * p.patch_width):
+            raise SceneError(f"mechanism.pacemaker: {p.pacemaker:g} with patch_width {p.patch_width:g} "
+                             "puts the patch outside the section")
+        if p.stimulus_duration >= cls.stimulus_period(scene):
+            raise SceneError(f"mechanism.stimulus_duration: {p.stimulus_duration:g} must be shorter than "
+                             f"the pacemaker period ({cls.stimulus_period(scene):g} FHN time units)")
+
+    @staticmethod
+    def time_scale(scene) -> float:
+        """tau, s per FHN time unit."""
+        p = scene.mechanism.params
+        T = scene.period if p.conduction == "coupled" else 1.0 / p.f_ref
+        return T / p.fhn_period
+
+    @classmethod
+    def stimulus_period(cls, scene) -> float:
+        return scene.period / cls.time_scale(scene)
+
+    def __init__(self, scene, structure):
+        super().__init__(scene, structure)
+        p = scene.mechanism.params
+        L = scene.structure.length
+        self.ell = L / p.fhn_length
+        self.tau = self.time_scale(scene)
+        self.cable = FHNCable(
+            n_nodes=p.fhn_nodes, length=p.fhn_length, D=p.D, a=p.a, eps=p.eps, gamma=p.gamma,
+            pacemaker=p.pacemaker, patch_width=p.patch_width, stimulus=p.stimulus,
+            stimulus_duration=p.stimulus_duration, stimulus_period=self.stimulus_period(scene),
+            first_stimulus=0.0)
+        st = structure
+        inner = slice(1, len(st.s_heart) - 1)
+        self.pairs = np.column_stack([st.heart_bottom[inner], st.heart_top[inner]])
+        self.s_fhn = st.s_heart[inner] / self.ell  # wall stations in FHN length units
+        self._v = np.empty(len(self.s_fhn))
+        rest = (1 - scene.structure.contraction) * scene.structure.diameter
+        self.muscle = MuscleForce(self.pairs, np.full(len(self.pairs), rest))
+        self.forces = [self.muscle]
+        self.k_m = p.k_muscle
+        self.k_max = p.k_muscle
+        self.ds = st.ds
+
+    def update(self, t, X):
+        dt_f = t / self.tau - self.cable.t
+        if dt_f > 0:
+            self.cable.advance(dt_f)
+        v = self.cable.v_at(self.s_fhn, self._v)
+        np.maximum(v, 0.0, out=self.muscle.k)
+        self.muscle.k **= 4
+        self.muscle.k *= self.k_m
+
+    def coords(self):
+        return {"fhn_s": (("fhn_node",), self.cable.x * self.ell,
+                          {"units": "m", "long_name": "arclength of FHN nodes from the inflow end"})}
+
+    def record(self, X):
+        d = X[self.pairs[:, 1]] - X[self.pairs[:, 0]]
+        stretch = np.abs(np.linalg.norm(d, axis=1) - self.muscle.rest)
+        return {"v": self.cable.v.astype(np.float32), "w": self.cable.w.astype(np.float32),
+                "muscle_force": float(np.sum(self.muscle.k * stretch) * self.ds)}
+
+    def summary(self):
+        T = self.scene.period
+        c = self.cable
+        times = c.beat_activation_times  # (beat, node) FHN time
+        onset = np.arange(len(times))[:, None] * c.stimulus_period
+        out = {"activation_time": times * self.tau / T}
+        cv_in, cv_out, arr_in, arr_out = [], [], [], []
+        for k, row in enumerate(times):
+            left, right = front_speeds(row, c.x, c.x_pacemaker)
+            cv_in.append(left * self.ell / self.tau)
+            cv_out.append(right * self.ell / self.tau)
+            arr_in.append((row[0] - onset[k, 0]) * self.tau / T)
+            arr_out.append((row[-1] - onset[k, 0]) * self.tau / T)
+        out.update(cv_inflow=np.array(cv_in), cv_outflow=np.array(cv_out),
+                   arrival_inflow=np.array(arr_in), arrival_outflow=np.array(arr_out))
+        return out
+
+    def attrs(self):
+        return {"fhn_substeps_total": int(self.cable.n_substeps_total),
+                "fhn_dt_sub_max": float(self.cable.dt_sub_max * self.tau),
+                "fhn_time_scale": self.tau, "fhn_length_scale": self.ell}

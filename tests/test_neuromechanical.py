@@ -1,0 +1,100 @@
+"""Neuromechanical mechanism: conduction modes, skipping, and a coupled run
+whose contraction follows the FHN activation map on both sides."""
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import sweepib
+from sweepib.model import Model
+from sweepib.forces import MuscleForce
+from sweepib.mechanisms.neuromechanical import Neuromechanical
+from sweepib.signatures import kymograph_fronts
+from sweepib.structure import racetrack
+
+SCENES = Path(__file__).resolve().parents[1] / "sweeps" / "scenes"
+
+
+def _scene(**kw):
+    return sweepib.load_scene(SCENES / "neuromechanical.yaml",
+                              **{"solver.fft_planner": "FFTW_ESTIMATE", **kw})
+
+
+def _cable_only(scene, periods=1.0, steps_per_period=400):
+    """Drive the mechanism's FHN clock without the fluid (it only reads t)."""
+    st = racetrack(scene.structure, scene.grid.h, pericardium=False)
+    mech = Neuromechanical(scene, st)
+    for t in np.linspace(0, periods * scene.period, int(periods * steps_per_period) + 1)[1:]:
+        mech.update(t, st.X0)
+    return mech
+
+
+FREQS = [0.3, 1.0, 2.2]
+
+
+def test_coupled_crossing_time_scales_with_period():
+    arrivals = []
+    for f in FREQS:
+        s = _cable_only(_scene(**{"time.frequency": f, "mechanism.conduction": "coupled"})).summary()
+        arrivals.append(s["arrival_outflow"][0])       # in t/T
+    # same fraction of the period at every frequency, and inside 0.6-0.8 T
+    assert np.ptp(arrivals) < 0.01
+    assert 0.6 <= arrivals[0] <= 0.8
+
+
+def test_constant_mode_keeps_conduction_velocity():
+    cvs, arrivals_s = [], []
+    for f in FREQS:
+        sc = _scene(**{"time.frequency": f, "mechanism.conduction": "constant"})
+        s = _cable_only(sc, periods=max(1.0, f)).summary()  # the 1 Hz wave needs ~0.65 s
+        cvs.append(s["cv_outflow"][0])
+        arrivals_s.append(s["arrival_outflow"][0] * sc.period)
+    assert np.ptp(cvs) / np.mean(cvs) < 0.01
+    assert np.ptp(arrivals_s) / np.mean(arrivals_s) < 0.01
+
+
+def test_fronts_leave_the_pacemaker_both_ways():
+    s = _cable_only(_scene()).summary()
+    act = s["activation_time"][0]
+    p = np.argmin(act)
+    n = len(act)
+    assert 0.15 * n < p < 0.25 * n                    # starts at the off-centre pacemaker
+    assert np.all(np.diff(act[:p]) < 0) and np.all(np.diff(act[p + 1:]) > 0)
+    assert s["cv_inflow"][0] > 0 and s["cv_outflow"][0] > 0
+
+
+def test_other_mechanisms_build_no_fhn_or_muscles():
+    sc = sweepib.load_scene(SCENES / "peristalsis.yaml", **{"grid.nx": 64, "grid.ny": 64,
+                                                            "solver.fft_planner": "FFTW_ESTIMATE"})
+    m = Model(sc)
+    assert not hasattr(m.mechanism, "cable")
+    assert not any(isinstance(f, MuscleForce) for f in m.forces)
+    assert "pericardium" not in m.structure.labels
+
+
+@pytest.fixture(scope="module")
+def coupled_run():
+    return sweepib.simulate(_scene(**{"grid.nx": 96, "grid.ny": 96, "time.periods": 1}))
+
+
+def test_coupled_run_pumps_and_contracts_as_activated(coupled_run):
+    ds = coupled_run
+    assert ds.attrs["status"] == "ok"
+    assert float(ds.u_mean) > 0
+    # contraction reaches the calibrated 80 % within +-10 % at this coarse grid
+    assert 0.7 <= float(ds.contraction_pulse[0]) <= 0.9
+    # the wall contracts on both sides of the pacemaker, outward from it
+    sc = sweepib.scene_from_dataset(ds)
+    s = np.linspace(0, sc.structure.length, ds.sizes["station"])
+    fr = kymograph_fronts(s, ds.time.values * sc.period, ds.gap.values, period=sc.period)
+    assert fr.bidirectional
+    assert fr.left_speed < 0 < fr.right_speed
+    assert abs(fr.s_init / sc.structure.length - 0.2) < 0.1
+    # and in the order the FHN activation predicts: contraction front times
+    # and activation times agree in rank along the outflow side
+    act = np.interp(s, ds.fhn_s.values, ds.activation_time.values[0]) * sc.period
+    right = (s > 0.3 * sc.structure.length) & (s < 0.9 * sc.structure.length)
+    tf = fr.front_time[0][right]
+    ok = np.isfinite(tf)
+    assert ok.sum() > 10
+    assert np.corrcoef(tf[ok], act[right][ok])[0, 1] > 0.9
