@@ -72,7 +72,12 @@ class FluidSolver:
     u_half : (2, ny, nx) float64, m/s
         Velocity at the last half step (midpoint scheme).
     f : (2, ny, nx) float64, N/m^3
-        Body force buffer; the caller spreads into it before each step.
+        Body force used when a stage is called without ``forcing``.
+
+    Each stage takes ``forcing``: a callable that adds the body force
+    (N/m^3) into the (2, ny, nx) right-hand side it is given. The IB model
+    spreads its Lagrangian forces straight into that buffer, so no
+    grid-sized force array is cleared or read per step.
     """
 
     def __init__(self, grid: Grid, rho: float, mu: float, advection: bool = True,
@@ -124,18 +129,26 @@ class FluidSolver:
         self.fft_count[1] += 2
 
     # ---- stages ----------------------------------------------------------------
-    def half_step(self, dt: float) -> None:
-        """u_half = velocity at t + dt/2 (backward Euler over dt/2) from u, f."""
-        kf.advection_rhs(self.u, self.f, self.rho, self.grid.h, self.advection, self._rhs)
+    def _rhs_of(self, u, forcing) -> None:
+        """self._rhs <- f - rho N(u)."""
+        kf.advection_rhs(u, self.rho, self.grid.h, self.advection, self._rhs)
+        if forcing is None:
+            self._rhs += self.f
+        else:
+            forcing(self._rhs)
+
+    def half_step(self, dt: float, forcing=None) -> None:
+        """u_half = velocity at t + dt/2 (backward Euler over dt/2) from u."""
+        self._rhs_of(self.u, forcing)
         self._forward()
         a = 2.0 * self.rho / dt
         kf.spectral_update(self._rhs_hat, self.u_hat, self.gx, self.gy, self.lamx, self.lamy,
                            a, 0.0, a, self.mu, self._scale, self._inv_in, False)
         self._inverse(self._inv_half)
 
-    def full_step(self, dt: float) -> None:
+    def full_step(self, dt: float, forcing=None) -> None:
         """u <- velocity at t + dt: Crank-Nicolson viscosity, advection at u_half."""
-        kf.advection_rhs(self.u_half, self.f, self.rho, self.grid.h, self.advection, self._rhs)
+        self._rhs_of(self.u_half, forcing)
         self._forward()
         a = self.rho / dt
         m = 0.5 * self.mu
@@ -143,10 +156,10 @@ class FluidSolver:
                            a, m, a, m, self._scale, self._inv_in, True)
         self._inverse(self._inv)
 
-    def euler_step(self, dt: float) -> None:
+    def euler_step(self, dt: float, forcing=None) -> None:
         """u <- velocity at t + dt, first order: backward-Euler viscosity,
         advection and force at t."""
-        kf.advection_rhs(self.u, self.f, self.rho, self.grid.h, self.advection, self._rhs)
+        self._rhs_of(self.u, forcing)
         self._forward()
         a = self.rho / dt
         kf.spectral_update(self._rhs_hat, self.u_hat, self.gx, self.gy, self.lamx, self.lamy,
@@ -160,14 +173,14 @@ class FluidSolver:
         kf.vorticity(self.u, self.grid.h, out)
         return out
 
-    def pressure(self) -> np.ndarray:
-        """(ny, nx) pressure (zero mean), Pa, of the current u and f.
+    def pressure(self, forcing=None) -> np.ndarray:
+        """(ny, nx) pressure (zero mean), Pa, of the current u and force.
 
         Solves lap_h p = div_h(f - rho N(u)), the pressure that keeps the
-        current state divergence-free. Costs 2 forward + 1 inverse FFT and is
-        called only when an output asks for it.
+        current state divergence-free. Costs 2 forward + 1 inverse FFT (NumPy,
+        outside the step's plans) and is called only when an output asks.
         """
-        kf.advection_rhs(self.u, self.f, self.rho, self.grid.h, self.advection, self._rhs)
+        self._rhs_of(self.u, forcing)
         r_hat = np.fft.rfft2(self._rhs, axes=(1, 2))
         h = self.grid.h
         g1 = self.gx[None, :]

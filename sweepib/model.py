@@ -50,7 +50,10 @@ class Model:
         self.U = np.zeros((n, 2))
         self.U_half = np.zeros((n, 2))
         self.F = np.zeros((n, 2))
+        self._dX = np.zeros((n, 2))
         self._w = st.ds / self.grid.h ** 2
+        self._force_half = self._spread_at(self.X_half)
+        self._force_now = self._spread_at(self.X)
         self.tracers = None
         self.mechanism.update(0.0, self.X)
 
@@ -62,10 +65,13 @@ class Model:
         for force in self.forces:
             force.apply(X, self.F)
 
-    def spread_forces(self, X) -> None:
-        g = self.grid
-        self.fluid.f[...] = 0.0
-        spread(X, self.F, self._w, g.x0, g.y0, g.h, self.fluid.f)
+    def _spread_at(self, X):
+        """A forcing callback for the fluid: spread F at X into its rhs."""
+        g, F, w = self.grid, self.F, self._w
+
+        def forcing(rhs):
+            spread(X, F, w, g.x0, g.y0, g.h, rhs)
+        return forcing
 
     def interpolate(self, X, u, out) -> np.ndarray:
         g = self.grid
@@ -91,13 +97,12 @@ class Model:
         np.multiply(self.U, 0.5 * dt, out=self.X_half)
         self.X_half += self.X
         self.compute_forces(self.X_half, self.t + 0.5 * dt)
-        self.spread_forces(self.X_half)
-        fl.half_step(dt)
+        fl.half_step(dt, self._force_half)
         self.interpolate(self.X_half, fl.u_half, self.U_half)
         if tracers:
             self.tracers += dt * self.interpolate(P_half, fl.u_half, self._UT)
-        fl.full_step(dt)
-        self.X += dt * self.U_half
+        fl.full_step(dt, self._force_half)
+        self.X += np.multiply(self.U_half, dt, out=self._dX)
 
     def _step_euler(self):
         dt, fl = self.dt, self.fluid
@@ -105,9 +110,13 @@ class Model:
         if self.tracers is not None:
             self.tracers += dt * self.interpolate(self.tracers, fl.u, self._UT)
         self.compute_forces(self.X, self.t)
-        self.spread_forces(self.X)
-        fl.euler_step(dt)
-        self.X += dt * self.U_half
+        fl.euler_step(dt, self._force_now)
+        self.X += np.multiply(self.U_half, dt, out=self._dX)
+
+    def pressure(self) -> np.ndarray:
+        """(ny, nx) pressure, Pa, at the current state (output steps only)."""
+        self.compute_forces(self.X, self.t)
+        return self.fluid.pressure(self._force_now)
 
     # ---- passive tracers (only when an output asks for them) -----------------
     def add_tracers(self, P) -> None:

@@ -92,7 +92,7 @@ class Simulation:
         if "vorticity" in fields_:
             snap.setdefault("vorticity", []).append(m.fluid.vorticity().astype(np.float32))
         if "pressure" in fields_:
-            snap.setdefault("pressure", []).append(m.fluid.pressure().astype(np.float32))
+            snap.setdefault("pressure", []).append(m.pressure().astype(np.float32))
         if "tracers" in fields_:
             snap.setdefault("tracers", []).append(m.tracers.astype(np.float32))
         if "boundary_snap" not in snap:

@@ -10,14 +10,11 @@ from numba import njit
 
 
 @njit(cache=True)
-def advection_rhs(u, f, rho, h, with_advection, out):
-    """out = f - rho N(u); fields (2, ny, nx), periodic."""
+def advection_rhs(u, rho, h, with_advection, out):
+    """out = -rho N(u); fields (2, ny, nx), periodic (zero without advection)."""
     ny, nx = u.shape[1], u.shape[2]
     if not with_advection:
-        for c in range(2):
-            for j in range(ny):
-                for i in range(nx):
-                    out[c, j, i] = f[c, j, i]
+        out[...] = 0.0
         return
     s = rho * 0.25 / h  # 1/2 (skew form) * 1/(2h) (central difference)
     for j in range(ny):
@@ -38,7 +35,7 @@ def advection_rhs(u, f, rho, h, with_advection, out):
                 qn = u[c, jp, i]
                 qs = u[c, jm, i]
                 adv = ux * (qe - qw) + uy * (qn - qs) + (uxe * qe - uxw * qw) + (uyn * qn - uys * qs)
-                out[c, j, i] = f[c, j, i] - s * adv
+                out[c, j, i] = -s * adv
 
 
 @njit(cache=True)
@@ -95,16 +92,16 @@ def _d0(q, axis, h):
     return (np.roll(q, -1, axis) - np.roll(q, 1, axis)) / (2 * h)
 
 
-def advection_rhs_reference(u, f, rho, h, with_advection=True):
+def advection_rhs_reference(u, rho, h, with_advection=True):
     if not with_advection:
-        return f.copy()
+        return np.zeros_like(u)
     ux, uy = u
     out = np.empty_like(u)
     for c in range(2):
         q = u[c]
         conv = ux * _d0(q, 1, h) + uy * _d0(q, 0, h)
         div = _d0(ux * q, 1, h) + _d0(uy * q, 0, h)
-        out[c] = f[c] - rho * 0.5 * (conv + div)
+        out[c] = -rho * 0.5 * (conv + div)
     return out
 
 

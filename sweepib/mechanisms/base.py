@@ -1,17 +1,10 @@
-"""Shared pieces of the mechanisms: the bump profile and moving tethers."""
+"""Shared pieces of the mechanisms: the base class and moving wall tethers."""
 from __future__ import annotations
 
 import numpy as np
 
 from ..errors import SceneError
 from ..forces import TargetForce
-
-
-def bump(x, width):
-    """Smooth bump of full width ``width``: (1 + cos(2 pi x / width)) / 2 on
-    |x| <= width / 2, else 0. Same units as x."""
-    x = np.asarray(x, float)
-    return np.where(np.abs(x) <= 0.5 * width, 0.5 * (1 + np.cos(2 * np.pi * x / width)), 0.0)
 
 
 class Mechanism:
@@ -52,7 +45,8 @@ class WallTethers(Mechanism):
     """A mechanism that drives heart-wall points through moving tethers.
 
     Subclasses pick the stations (``self.stations``, indices into s_heart)
-    and implement ``displacement(t) -> (n_stations,)`` m toward the centreline.
+    and implement ``displacement(t, out)``, writing the (n_stations,)
+    displacement toward the centreline, m, into ``out``.
     """
 
     def __init__(self, scene, structure, stations):
@@ -62,19 +56,18 @@ class WallTethers(Mechanism):
         bottom, top = st.heart_bottom[self.stations], st.heart_top[self.stations]
         idx = np.concatenate([bottom, top])
         self.Y0 = st.X0[idx].copy()
-        self.sign = np.concatenate([np.ones(len(bottom)), -np.ones(len(top))])
-        k = self.params_k_drive()
-        self.tether = TargetForce(idx, self.Y0, k)
+        k = getattr(scene.mechanism.params, "k_drive", None)
+        self.tether = TargetForce(idx, self.Y0, scene.structure.k_target if k is None else k)
         self.forces = [self.tether]
         self.s = st.s_heart[self.stations]
-
-    def params_k_drive(self):
-        k = getattr(self.scene.mechanism.params, "k_drive", None)
-        return self.scene.structure.k_target if k is None else k
+        self._a = np.zeros(len(self.s))
 
     def update(self, t, X):
-        a = self.displacement(t)
-        self.tether.Y[:, 1] = self.Y0[:, 1] + self.sign * np.concatenate([a, a])
+        a, n = self._a, len(self._a)
+        self.displacement(t, a)
+        Y, Y0 = self.tether.Y, self.Y0
+        np.add(Y0[:n, 1], a, out=Y[:n, 1])        # bottom wall moves up
+        np.subtract(Y0[n:, 1], a, out=Y[n:, 1])   # top wall moves down
 
 
 def check_fraction(value, path):

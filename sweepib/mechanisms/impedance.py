@@ -8,7 +8,8 @@ import numpy as np
 
 from ..errors import SceneError
 from . import register
-from .base import WallTethers, bump
+from ..kernels.mechanisms import max_bump
+from .base import WallTethers
 
 
 @dataclass(frozen=True)
@@ -43,9 +44,10 @@ class Impedance(WallTethers):
         self.sp = p.center * L
         stations = np.flatnonzero(np.abs(s - self.sp) < 0.5 * self.w)
         super().__init__(scene, structure, stations)
-        self.profile = bump(self.s - self.sp, self.w)
+        self.profile = np.zeros(len(self.s))
+        max_bump(self.s, self.sp, self.w, 1.0, self.profile)
         self.amp = 0.5 * scene.structure.contraction * scene.structure.diameter
         self.f = scene.time.frequency
 
-    def displacement(self, t):
-        return self.amp * 0.5 * (1 - math.cos(2 * math.pi * self.f * t)) * self.profile
+    def displacement(self, t, out):
+        np.multiply(self.profile, self.amp * 0.5 * (1 - math.cos(2 * math.pi * self.f * t)), out=out)

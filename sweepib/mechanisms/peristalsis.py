@@ -8,7 +8,8 @@ import numpy as np
 
 from ..errors import SceneError
 from . import register
-from .base import WallTethers, bump
+from ..kernels.mechanisms import max_bump
+from .base import WallTethers
 
 
 def _f(default, lo, hi, doc=""):
@@ -29,14 +30,18 @@ class PeristalsisParams:
 
 
 def wave_amplitude(tau, duration, rise, fall):
-    """A(tau) in [0, 1] and travel fraction in [0, 1] for one wave at local time tau."""
-    tau = np.asarray(tau, float)
+    """Amplitude A in [0, 1] and travel progress in [0, 1] of one wave at its
+    local time tau (s); zero outside [0, duration)."""
+    if tau < 0 or tau >= duration:
+        return 0.0, 0.0
     r, f = rise * duration, fall * duration
-    travel = duration - r - f
-    A = np.where(tau < r, 0.5 * (1 - np.cos(np.pi * np.clip(tau / r, 0, 1))), 1.0)
-    A = np.where(tau > duration - f, 0.5 * (1 + np.cos(np.pi * np.clip((tau - (duration - f)) / f, 0, 1))), A)
-    A = np.where((tau < 0) | (tau >= duration), 0.0, A)
-    progress = np.clip((tau - r) / travel, 0.0, 1.0)
+    if tau < r:
+        A = 0.5 * (1 - math.cos(math.pi * tau / r))
+    elif tau > duration - f:
+        A = 0.5 * (1 + math.cos(math.pi * (tau - (duration - f)) / f))
+    else:
+        A = 1.0
+    progress = min(max((tau - r) / (duration - r - f), 0.0), 1.0)
     return A, progress
 
 
@@ -65,13 +70,12 @@ class Peristalsis(WallTethers):
         self.duration = self.T if p.wave == "coupled" else 1.0 / p.f_ref
         self.amp = 0.5 * scene.structure.contraction * scene.structure.diameter
 
-    def displacement(self, t):
+    def displacement(self, t, out):
         p = self.scene.mechanism.params
-        a = np.zeros_like(self.s)
+        out[...] = 0.0
         k_last = int(math.floor(t / self.T))
         k_first = int(math.floor((t - self.duration) / self.T)) + 1
-        for k in range(max(k_first, 0), k_last + 1):
+        for k in range(max(k_first, 0), k_last + 1):  # waves still on the section
             A, prog = wave_amplitude(t - k * self.T, self.duration, p.rise, p.fall)
             sc = self.s_start + prog * (self.s_end - self.s_start)
-            a = np.maximum(a, A * bump(self.s - sc, self.w))
-        return self.amp * a
+            max_bump(self.s, sc, self.w, self.amp * A, out)

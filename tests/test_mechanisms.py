@@ -1,0 +1,86 @@
+"""Prescribed mechanisms: bump kernel, wave kinematics, the pinch."""
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import sweepib
+from sweepib.kernels.mechanisms import max_bump, max_bump_reference
+from sweepib.mechanisms import MECHANISMS, get_mechanism
+from sweepib.structure import racetrack
+
+SCENES = Path(__file__).resolve().parents[1] / "sweeps" / "scenes"
+
+
+@pytest.mark.parametrize("n", [5, 200])
+def test_max_bump_matches_reference(n):
+    rng = np.random.default_rng(n)
+    s = np.sort(rng.uniform(0, 1, n))
+    out = rng.uniform(0, 0.5, n)
+    ref = max_bump_reference(s, 0.4, 0.3, 0.8, out.copy())
+    max_bump(s, 0.4, 0.3, 0.8, out)
+    assert np.allclose(out, ref, rtol=0, atol=1e-15)
+
+
+def _mech(name, **kw):
+    sc = sweepib.load_scene(SCENES / f"{name}.yaml", **kw)
+    st = racetrack(sc.structure, sc.grid.h)
+    return sc, st, get_mechanism(name)(sc, st)
+
+
+@pytest.mark.parametrize("wave,f", [("coupled", 1.0), ("coupled", 2.0), ("constant", 0.5)])
+def test_peristaltic_wave_kinematics(wave, f):
+    sc, st, m = _mech("peristalsis", **{"mechanism.wave": wave, "time.frequency": f})
+    L, T = sc.structure.length, sc.period
+    dur = T if wave == "coupled" else 1.0 / sc.mechanism.params.f_ref
+    a = np.zeros(len(m.s))
+    peaks = []
+    for frac in (0.3, 0.5, 0.7):
+        m.displacement(frac * dur, a)
+        peaks.append(m.s[np.argmax(a)])
+        # full amplitude c d / 2 during the travel phase
+        # (the peak may fall between stations: (pi ds / w)^2 / 2 < 2e-3 below)
+        assert a.max() == pytest.approx(0.5 * sc.structure.contraction * sc.structure.diameter, rel=2e-3)
+    speed = (peaks[2] - peaks[0]) / (0.4 * dur)
+    p = sc.mechanism.params
+    expected = (L - p.width * L) / ((1 - p.rise - p.fall) * dur)
+    assert speed == pytest.approx(expected, rel=0.03)  # station spacing ds over 0.4 of the section
+    m.displacement(0.0, a)
+    assert not a.any()
+
+
+def test_constant_mode_overlaps_waves_at_high_frequency():
+    # at 2 Hz the 1 Hz wave takes two periods to cross: two bumps coexist
+    sc, st, m = _mech("peristalsis", **{"mechanism.wave": "constant", "time.frequency": 2.0})
+    a = np.zeros(len(m.s))
+    m.displacement(0.75, a)       # wave 0 at 0.75 s, wave 1 at 0.25 s
+    on = a > 0.5 * a.max()
+    assert np.count_nonzero(np.diff(on.astype(int)) == 1) == 2
+
+
+def test_target_walls_move_toward_the_centreline():
+    sc, st, m = _mech("peristalsis")
+    m.update(0.5 * sc.period, st.X0)
+    n = len(m.s)
+    Y = m.tether.Y
+    assert np.all(Y[:n, 1] >= st.X0[st.heart_bottom[1:-1], 1])
+    assert np.all(Y[n:, 1] <= st.X0[st.heart_top[1:-1], 1])
+    gap = (Y[n:, 1] - Y[:n, 1]).min() / sc.structure.diameter
+    assert gap == pytest.approx(1 - sc.structure.contraction, abs=1e-6)
+
+
+def test_impedance_pinch_is_local_and_sinusoidal():
+    sc, st, m = _mech("impedance")
+    L = sc.structure.length
+    assert np.all(np.abs(m.s - 0.2 * L) < 0.05 * L + 1e-12)
+    a = np.zeros(len(m.s))
+    m.displacement(0.5 * sc.period, a)
+    assert a.max() == pytest.approx(0.5 * sc.structure.contraction * sc.structure.diameter, rel=1e-3)
+    m.displacement(sc.period, a)
+    assert np.abs(a).max() < 1e-12 * sc.structure.diameter
+
+
+def test_registry_names():
+    assert {"peristalsis", "impedance", "neuromechanical", "passive"} <= set(MECHANISMS)
+    with pytest.raises(sweepib.SceneError, match="known"):
+        get_mechanism("nope")
