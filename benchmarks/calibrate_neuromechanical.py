@@ -59,7 +59,11 @@ def main():
         lines.append(f"| {r['k_muscle']:g} | {r['status']} | {fmt(r['contraction'])} | {fmt(r['arrival_out'])} "
                      f"| {fmt(r['arrival_in'])} | {r['gap_end']:.3f} | {r['u_mean']:.3f} | {r['drift']:.4f} "
                      f"| {r['wall']:.0f} |")
-    Path(args.out).write_text("\n".join(lines) + "\n")
+    # keep any hand-written notes below the marker
+    out = Path(args.out)
+    marker = "<!-- calibration-table:end -->"
+    rest = out.read_text().split(marker, 1)[1] if out.exists() and marker in out.read_text() else ""
+    out.write_text("\n".join(lines) + "\n" + marker + rest)
 
 
 if __name__ == "__main__":

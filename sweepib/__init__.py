@@ -10,14 +10,24 @@ from .errors import SceneError  # noqa: E402
 from .scene import Scene, load_scene, scene_from_dict  # noqa: E402
 
 
-def simulate(scene, output=None, progress: bool = False):
+def simulate(scene, output=None, progress: bool = False, checkpoint_every: int = 0,
+             checkpoint=None, resume=None):
     """Run a scene and return its ``xarray.Dataset`` (written to ``output``
     atomically if given). If the run crashes, what it produced so far is
-    still written, with ``status = "failed"``, before the error propagates."""
+    still written, with ``status = "failed"``, before the error propagates.
+
+    ``checkpoint_every`` N steps writes a restart file to ``checkpoint``;
+    ``resume=path`` continues such a file (``scene`` is then ignored and may
+    be None) and gives the same result as an uninterrupted run.
+    """
     from . import io
     from .simulation import Simulation
 
-    sim = Simulation(scene, progress=progress)
+    if resume is not None:
+        sim = Simulation.from_checkpoint(resume, progress=progress, checkpoint_every=checkpoint_every)
+    else:
+        sim = Simulation(scene, progress=progress, checkpoint_every=checkpoint_every,
+                         checkpoint_path=checkpoint)
     try:
         record = sim.run()
     except BaseException as exc:

@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import signatures as sig
+
 
 def section_geometry(scene, which: str, n: int):
     """Sample points (n, 2) m across a rigid cross-section of the loop and the
@@ -37,6 +39,10 @@ class Probe:
         self.P, self.tangent = section_geometry(scene, scene.outputs.section,
                                                 scene.outputs.section_points)
         self._UP = np.zeros_like(self.P)
+        st, sp = model.structure, scene.structure
+        self.C = np.column_stack([st.X0[st.heart_bottom, 0],
+                                  np.full(len(st.heart_bottom), -sp.r_outer + 0.5 * sp.diameter)])
+        self._UC = np.zeros_like(self.C)
 
     def u_section(self) -> float:
         m = self.model
@@ -47,6 +53,12 @@ class Probe:
         st, X = self.model.structure, self.model.X
         return np.linalg.norm(X[st.heart_top] - X[st.heart_bottom], axis=1) / self.d
 
+    def centreline_speed(self) -> float:
+        """max |axial velocity| / U on the heart section's centreline."""
+        m = self.model
+        m.interpolate(self.C, m.fluid.u, self._UC)
+        return float(np.abs(self._UC[:, 0]).max() / self.U)
+
     def tether(self) -> float:
         st, X = self.model.structure, self.model.X
         if not len(st.rigid):
@@ -54,13 +66,58 @@ class Probe:
         return float(np.linalg.norm(X[st.rigid] - st.X0[st.rigid], axis=1).max() / self.d)
 
 
-def pulse_means(t_over_T: np.ndarray, u: np.ndarray) -> np.ndarray:
-    """Mean of u over each complete period (time in units of T; samples at
-    the end of each output interval, so period k holds t in (k, k+1])."""
-    n = int(np.floor(t_over_T[-1] + 1e-9)) if len(t_over_T) else 0
-    out = np.full(n, np.nan)
-    for k in range(n):
-        sel = (t_over_T > k + 1e-9) & (t_over_T <= k + 1 + 1e-9)
-        if sel.any():
-            out[k] = u[sel].mean()
+# name -> (dims, units, long_name) of what :func:`summarize` returns
+SUMMARY_VARIABLES = {
+    "u_pulse": (("pulse",), "1", "u_section averaged over each complete period"),
+    "u_peak": (("pulse",), "1", "maximum of u_section in each complete period"),
+    "u_min": (("pulse",), "1", "minimum of u_section in each complete period"),
+    "backflow_fraction": (("pulse",), "1", "fraction of each period with u_section < 0"),
+    "backflow_volume": (("pulse",), "1", "reversed / forward volume in each period"),
+    "contraction_pulse": (("pulse",), "1", "peak contraction (1 - min gap / d) in each period"),
+    "u_centre_peak": (("pulse",), "1", "peak |axial velocity| on the heart centreline / U per period"),
+    "u_mean": ((), "1", "mean of the per-period means over complete periods"),
+    "wave_speed": ((), "m/s", "speed of the contraction wave measured from the wall kymograph"),
+    "wave_speed_inflow": ((), "m/s", "signed speed of the front toward the inflow end (negative)"),
+    "wave_speed_outflow": ((), "m/s", "signed speed of the front toward the outflow end (positive)"),
+    "wave_origin": ((), "1", "arclength / L where contraction fronts start"),
+    "bidirectional": ((), "1", "1 if contraction fronts leave the origin both ways"),
+    "peak_to_wave": ((), "1", "max u_peak U / wave_speed"),
+}
+
+
+def summarize(scene, t_over_T, u, gap, u_centre):
+    """Per-run diagnostics from the output series (the paper's signatures).
+
+    Parameters
+    ----------
+    t_over_T : (n_time,) float64
+    u : (n_time,) float64, u/U
+    gap : (n_time, n_station) float64, gap / d at the heart stations
+    u_centre : (n_time,) float64, max |u_x| / U on the heart centreline
+
+    Returns
+    -------
+    dict of arrays and scalars named as in :data:`SUMMARY_VARIABLES`.
+    """
+    out = {}
+    if len(t_over_T) < 2 or t_over_T[-1] < 1 - 1e-9:  # less than one period
+        out["u_pulse"] = np.zeros(0)
+        out["u_mean"] = float(np.mean(u[1:])) if len(u) > 1 else np.nan
+        return out
+    ps = sig.pulse_stats(t_over_T, u)
+    bf = sig.backflow(t_over_T, u)
+    out.update(u_pulse=ps["mean"], u_peak=ps["peak"], u_min=ps["min"],
+               backflow_fraction=bf["reversed_fraction"], backflow_volume=bf["volume_ratio"])
+    out["u_mean"] = float(np.mean(ps["mean"]))
+    per_pulse = [(t_over_T > k - 1e-9) & (t_over_T <= k + 1 + 1e-9) for k in ps["pulse"]]
+    gmin = gap.min(axis=1)
+    out["contraction_pulse"] = np.array([1 - gmin[sel].min() for sel in per_pulse])
+    out["u_centre_peak"] = np.array([u_centre[sel].max() for sel in per_pulse])
+    T, L = scene.period, scene.structure.length
+    s = np.linspace(0.0, L, gap.shape[1])
+    fr = sig.kymograph_fronts(s, t_over_T * T, gap, period=T)
+    out.update(wave_speed=fr.wave_speed, wave_speed_inflow=fr.left_speed,
+               wave_speed_outflow=fr.right_speed, wave_origin=fr.s_init / L,
+               bidirectional=int(bool(fr.bidirectional)))
+    out["peak_to_wave"] = float(sig.peak_to_wave(ps["peak"].max(), scene.U, fr.wave_speed))
     return out

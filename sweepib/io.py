@@ -21,11 +21,9 @@ from .scene import scene_from_yaml
 
 _LONG = {
     "u_section": ("1", "section-averaged counterclockwise velocity / U (U = d/T)"),
-    "u_mean": ("1", "u_section averaged over complete periods"),
-    "u_pulse": ("1", "u_section averaged over each complete period"),
     "gap": ("1", "heart-wall gap / d at each heart station"),
     "gap_min": ("1", "minimum heart-wall gap / d"),
-    "contraction_pulse": ("1", "peak contraction (1 - min gap / d) in each complete period"),
+    "u_centre": ("1", "max |axial velocity| / U on the heart centreline"),
     "tether": ("1", "max rigid-wall drift from its targets / d"),
     "X": ("m", "boundary point positions"),
     "vorticity": ("1/s", "vorticity"),
@@ -70,12 +68,10 @@ def to_dataset(record) -> xr.Dataset:
         coords[name] = (dims, arr, at)
     for name, value in record.summary.items():
         value = np.asarray(value)
-        if name in ("u_pulse", "contraction_pulse"):
-            data[name] = (("pulse",), value, _attrs(name))
+        if name == "u_pulse":
             coords["pulse"] = ("pulse", np.arange(len(value)), {"long_name": "period index"})
-        else:
-            data[name] = (_dims(name, value.ndim, record.variables), value,
-                          _attrs(name, record.variables))
+        data[name] = (_dims(name, value.ndim, record.variables), value,
+                      _attrs(name, record.variables))
     snaps = {k: np.asarray(v) for k, v in record.snapshots.items()}
     if snaps:
         coords["snap_time"] = ("snap", snaps.pop("t"), {"units": "1", "long_name": "t / T of snapshot"})
@@ -260,5 +256,7 @@ def build_cube(dims, extra, cells, attrs) -> xr.Dataset:
         "long_name": "job status: ok, diverged, failed, interrupted, missing (not run), excluded"})
     data["reason"] = (names, reason.astype(str), {"long_name": "why the job did not finish ok"})
     data["job"] = (names, digest.astype(str), {"long_name": "job digest: the job file is <jobs_folder>/<job>.nc"})
+    # a run attribute named like a swept key (``dt``) keeps the run's value as ``run_dt``
+    data = {(f"run_{k}" if k in coords else k): v for k, v in data.items()}
     attrs = dict(attrs, sweepib_version=__version__)
     return xr.Dataset(data, coords=coords, attrs=attrs)

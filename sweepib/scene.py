@@ -84,6 +84,8 @@ class StructureSpec:
     k_target: float = _f(3.24e6, 0, INF, doc="tether stiffness, N/m^3")
     k_spring: float = _f(5.6e-7, 0, INF, doc="wall stretching stiffness, N/m")
     k_beam: float = _f(1.0e-17, 0, INF, doc="wall bending stiffness, N m")
+    prestrain: float = _f(0.0, 0, 0.5, hi_open=True,
+                          doc="wall springs rest at (1 - prestrain) x their initial length (pre-tension)")
     contraction: float = _f(0.8, 0, 0.95, lo_open=True, doc="peak contraction fraction c")
     pericardium: bool | None = field(default=None, metadata=dict(
         doc="tethered sac around the heart section; null = the mechanism's default"))

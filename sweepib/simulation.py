@@ -5,12 +5,16 @@ from __future__ import annotations
 
 import logging
 import math
+import os
+import pickle
+import tempfile
 import time as _time
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
-from .diagnostics import Probe, pulse_means
+from .diagnostics import SUMMARY_VARIABLES, Probe, summarize
 from .model import Model
 from .stability import Monitor
 
@@ -40,9 +44,13 @@ class Simulation:
         Show a tqdm bar (steps, t/T, steps/s).
     """
 
-    def __init__(self, scene, progress: bool = False):
+    def __init__(self, scene, progress: bool = False, checkpoint_every: int = 0,
+                 checkpoint_path=None):
         self.scene = scene
         self.progress = progress
+        self.checkpoint_every = int(checkpoint_every or 0)
+        self.checkpoint_path = checkpoint_path
+        self.start_step = 0
         t0 = _time.perf_counter()
         self.model = Model(scene)
         self.setup_time = _time.perf_counter() - t0
@@ -78,6 +86,7 @@ class Simulation:
         s.setdefault("u_section", []).append(p.u_section())
         s.setdefault("gap", []).append(p.gap())
         s.setdefault("tether", []).append(p.tether())
+        s.setdefault("u_centre", []).append(p.centreline_speed())
         if self.scene.outputs.boundary:
             s.setdefault("X", []).append(m.X.astype(np.float32))
         for name, value in m.mechanism.record(m.X).items():
@@ -107,11 +116,13 @@ class Simulation:
         bar = None
         if self.progress:
             from tqdm import tqdm
-            bar = tqdm(total=self.n_steps, unit="step", dynamic_ncols=True, mininterval=0.5)
-        self._sample()
+            bar = tqdm(total=self.n_steps, initial=self.start_step, unit="step", dynamic_ncols=True,
+                       mininterval=0.5)
+        if self.start_step == 0:
+            self._sample()
         wall0 = _time.perf_counter()
         try:
-            for n in range(1, self.n_steps + 1):
+            for n in range(self.start_step + 1, self.n_steps + 1):
                 m.step()
                 if n % every_check == 0 or n <= 3:
                     failure = mon.check()
@@ -122,6 +133,8 @@ class Simulation:
                     self._sample()
                 if n % self.every_snapshot == 0:
                     self._snapshot()
+                if self.checkpoint_every and n % self.checkpoint_every == 0 and n < self.n_steps:
+                    self.save_checkpoint(self.checkpoint_path)
                 if bar is not None and n % 50 == 0:
                     bar.update(50)
                     bar.set_postfix_str(f"t/T={m.t / self.scene.period:.3f}")
@@ -135,20 +148,57 @@ class Simulation:
             self._finish(status, failure, wall)
         return self.record
 
+    # ---- checkpoint / restart ---------------------------------------------------
+    def save_checkpoint(self, path) -> None:
+        """Write everything needed to continue this run bit for bit (atomic)."""
+        m = self.model
+        state = dict(scene=self.scene.to_yaml(), step=m.step_count,
+                     X=m.X, u=m.fluid.u, u_hat=m.fluid.u_hat, tracers=m.tracers,
+                     fft_count=list(m.fluid.fft_count), mechanism=m.mechanism.state(),
+                     record=(self.record.series, self.record.snapshots),
+                     max_drift=self.monitor.max_drift)
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+        with os.fdopen(fd, "wb") as fh:
+            pickle.dump(state, fh, protocol=pickle.HIGHEST_PROTOCOL)
+        os.replace(tmp, path)
+        log.info("checkpoint at step %d -> %s", m.step_count, path)
+
+    @classmethod
+    def from_checkpoint(cls, path, progress: bool = False, checkpoint_every: int = 0):
+        """Rebuild a Simulation from a checkpoint; ``run()`` continues it."""
+        from .scene import scene_from_yaml
+
+        with open(path, "rb") as fh:
+            state = pickle.load(fh)
+        sim = cls(scene_from_yaml(state["scene"]), progress=progress,
+                  checkpoint_every=checkpoint_every, checkpoint_path=path)
+        m = sim.model
+        m.X[...] = state["X"]
+        m.fluid.u[...] = state["u"]
+        m.fluid.u_hat[...] = state["u_hat"]
+        m.fluid.fft_count[:] = state["fft_count"]
+        if state["tracers"] is not None:
+            m.add_tracers(state["tracers"])
+        m.step_count = state["step"]
+        m.t = m.step_count * m.dt
+        m.mechanism.set_state(state["mechanism"])
+        sim.record.series, sim.record.snapshots = state["record"]
+        sim.monitor.max_drift = state["max_drift"]
+        sim.start_step = m.step_count
+        return sim
+
     def _finish(self, status, failure, wall):
         m, rec = self.model, self.record
         s = rec.series
         t = np.asarray(s.get("t", []))
         u = np.asarray(s.get("u_section", []))
-        pm = pulse_means(t, u) if len(t) else np.array([])
-        full = int(math.floor(t[-1] + 1e-9)) if len(t) else 0
-        rec.summary["u_pulse"] = pm
-        rec.summary["u_mean"] = float(np.nanmean(pm)) if len(pm) else (float(u[1:].mean()) if len(u) > 1 else np.nan)
         g = np.asarray(s.get("gap", []))
-        if len(pm):
-            gmin = g.min(axis=1)
-            rec.summary["contraction_pulse"] = np.array(
-                [1 - gmin[(t > k) & (t <= k + 1 + 1e-9)].min() for k in range(len(pm))])
+        rec.summary.update(summarize(self.scene, t, u, g, np.asarray(s.get("u_centre", []))))
+        rec.variables.update(SUMMARY_VARIABLES)
+        pm = rec.summary["u_pulse"]
+        full = len(pm)
         rec.summary.update(m.mechanism.summary())
         rec.attrs.update(
             status=status,

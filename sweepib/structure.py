@@ -158,7 +158,7 @@ def racetrack(structure_spec, h: float, pericardium: bool = False) -> Structure:
         beams.append(t)
     springs = np.vstack(springs)
     beams = np.vstack(beams)
-    rest = np.linalg.norm(X0[springs[:, 1]] - X0[springs[:, 0]], axis=1)
+    rest = (1 - sp.prestrain) * np.linalg.norm(X0[springs[:, 1]] - X0[springs[:, 0]], axis=1)
     C0 = X0[beams[:, 2]] - 2 * X0[beams[:, 1]] + X0[beams[:, 0]]
     return Structure(X0=X0, ds=ds, s_heart=x_heart + 0.5 * L, heart_bottom=heart_bottom,
                      heart_top=heart_top, rigid=rigid, rigid_k=rigid_k, springs=springs,

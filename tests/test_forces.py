@@ -9,7 +9,7 @@ from sweepib.structure import racetrack
 
 @pytest.fixture(scope="module")
 def st():
-    return racetrack(StructureSpec(), h=3.9e-6, pericardium=True)
+    return racetrack(StructureSpec(prestrain=0.0), h=3.9e-6, pericardium=True)
 
 
 def _perturbed(st, scale=2e-7, seed=0):
@@ -84,3 +84,17 @@ def test_spring_force_is_minus_energy_gradient(st):
         Xm[i, c] -= eps
         grad = (energy(Xp) - energy(Xm)) / (2 * eps)
         assert np.isclose(F[i, c] * st.ds, -grad, rtol=1e-5)
+
+
+def test_prestrain_gives_uniform_tension_balanced_inside_the_wall():
+    p, k = 0.016, 1e-5
+    st = racetrack(StructureSpec(prestrain=p, k_spring=k), h=3.9e-6)
+    F = np.zeros((st.n, 2))
+    kf.spring_force(st.X0, st.springs, st.spring_rest, k, 1 / st.ds, F)
+    T = k * p / (1 - p)                    # N/m, tension of every wall spring
+    # interior heart points on the straight wall: tensions cancel
+    inner = st.heart_bottom[2:-2]
+    assert np.abs(F[inner]).max() < 1e-9 * T / st.ds
+    # the chain ends feel the full tension T / ds, pulling along the wall
+    ends = np.setdiff1d(np.unique(st.springs), np.intersect1d(st.springs[:, 0], st.springs[:, 1]))
+    assert np.allclose(np.linalg.norm(F[ends], axis=1), T / st.ds, rtol=1e-6)

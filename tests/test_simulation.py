@@ -8,6 +8,7 @@ import pytest
 import sweepib
 from sweepib import cli, io
 from sweepib.scene import load_scene
+from sweepib.simulation import Simulation
 
 SCENES = Path(__file__).resolve().parents[1] / "sweeps" / "scenes"
 COARSE = {"grid.nx": 96, "grid.ny": 96, "solver.fft_planner": "FFTW_ESTIMATE"}
@@ -97,3 +98,26 @@ def test_optional_fields_only_when_asked():
     assert np.isfinite(ds.pressure).all()
     plain = sweepib.simulate(sc.replace(**{"outputs.fields": []}))
     assert "vorticity" not in plain and "snap" not in plain.dims
+
+
+def test_resumed_run_equals_uninterrupted(tmp_path):
+    # FFTW_ESTIMATE plans are deterministic, so both processes use the same plan.
+    for mech in ("peristalsis", "neuromechanical"):
+        sc = _scene(mech, **{"grid.nx": 64, "grid.ny": 64, "time.periods": 0.1})
+        full = sweepib.simulate(sc)
+        ckpt = tmp_path / f"{mech}.ckpt"
+        sim = Simulation(sc, checkpoint_every=100, checkpoint_path=ckpt)
+        n_total = sim.n_steps
+        assert n_total > 250
+        sim.n_steps = 250      # stop early, as a killed run would, after checkpoints at 100, 200
+        sim.run()
+        resumed = sweepib.simulate(None, resume=ckpt)
+        assert resumed.attrs["steps"] == n_total == full.attrs["steps"]
+        for name in ("u_section", "gap", "X", "tether") + (("v", "activation_time") if mech != "peristalsis" else ()):
+            np.testing.assert_array_equal(resumed[name].values, full[name].values, err_msg=name)
+        assert float(resumed.u_mean) == float(full.u_mean)
+
+
+def test_cli_resume_requires_existing_checkpoint(capsys, tmp_path):
+    assert cli.main(["run", "--resume", str(tmp_path / "none.ckpt")]) == 2
+    assert "--resume" in capsys.readouterr().err

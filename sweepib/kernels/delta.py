@@ -18,15 +18,27 @@ from numba import njit
 
 @njit(cache=True, inline="always")
 def _weights(s):
-    """Base index and the four kernel weights for a coordinate in cells."""
+    """Base index and the four kernel weights for a coordinate in cells.
+
+    With r = s - base in [1, 2) the four distances are r, r-1, r-2, r-3 and
+    cos(pi (r - k) / 2) cycles through c, s, -c, -s (c = cos, s = sin of
+    pi r / 2): one sine and one cosine instead of four cosines.
+    """
     base = math.floor(s) - 1
-    r = s - base  # distance to node `base`, in [1, 2)
-    q = 0.5 * math.pi
-    w0 = 0.25 * (1.0 + math.cos(q * r))
-    w1 = 0.25 * (1.0 + math.cos(q * (r - 1.0)))
-    w2 = 0.25 * (1.0 + math.cos(q * (r - 2.0)))
-    w3 = 0.25 * (1.0 + math.cos(q * (r - 3.0)))
-    return base, w0, w1, w2, w3
+    theta = 0.5 * math.pi * (s - base)
+    c = math.cos(theta)
+    sn = math.sin(theta)
+    return base, 0.25 * (1.0 + c), 0.25 * (1.0 + sn), 0.25 * (1.0 - c), 0.25 * (1.0 - sn)
+
+
+@njit(cache=True, inline="always")
+def _wrap4(base, n):
+    """The four periodic indices base .. base + 3 (one modulo, not four)."""
+    i0 = base % n
+    i1 = i0 + 1 if i0 + 1 < n else i0 + 1 - n
+    i2 = i1 + 1 if i1 + 1 < n else i1 + 1 - n
+    i3 = i2 + 1 if i2 + 1 < n else i2 + 1 - n
+    return i0, i1, i2, i3
 
 
 @njit(cache=True)
@@ -39,13 +51,15 @@ def spread(X, F, w, x0, y0, h, out):
         by, b0, b1, b2, b3 = _weights((X[p, 1] - y0) * inv_h)
         wx = (a0, a1, a2, a3)
         wy = (b0, b1, b2, b3)
+        ix = _wrap4(bx, nx)
+        iy = _wrap4(by, ny)
         fx = F[p, 0] * w
         fy = F[p, 1] * w
         for b in range(4):
-            j = (by + b) % ny
+            j = iy[b]
             cy = wy[b]
             for a in range(4):
-                i = (bx + a) % nx
+                i = ix[a]
                 c = wx[a] * cy
                 out[0, j, i] += fx * c
                 out[1, j, i] += fy * c
@@ -61,13 +75,15 @@ def interpolate(X, u, x0, y0, h, out):
         by, b0, b1, b2, b3 = _weights((X[p, 1] - y0) * inv_h)
         wx = (a0, a1, a2, a3)
         wy = (b0, b1, b2, b3)
+        ix = _wrap4(bx, nx)
+        iy = _wrap4(by, ny)
         sx = 0.0
         sy = 0.0
         for b in range(4):
-            j = (by + b) % ny
+            j = iy[b]
             cy = wy[b]
             for a in range(4):
-                i = (bx + a) % nx
+                i = ix[a]
                 c = wx[a] * cy
                 sx += u[0, j, i] * c
                 sy += u[1, j, i] * c

@@ -38,7 +38,7 @@ def advection_rhs(u, rho, h, with_advection, out):
                 out[c, j, i] = -s * adv
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def spectral_update(r_hat, u_hat, gx, gy, lamx, lamy, alpha, beta, gamma, delta,
                     scale, out_hat, store):
     """Helmholtz solve and exact discrete projection, mode by mode.

@@ -32,6 +32,13 @@ class Mechanism:
         """Per-output-sample diagnostics at positions X (name -> array)."""
         return {}
 
+    def state(self) -> dict:
+        """Internal state a checkpoint must keep (prescribed mechanisms: none)."""
+        return {}
+
+    def set_state(self, state: dict) -> None:
+        """Restore what :meth:`state` returned."""
+
     def attrs(self) -> dict:
         """Scalar facts for the dataset attributes."""
         return {}

@@ -143,6 +143,20 @@ class Neuromechanical(Mechanism):
                    arrival_inflow=np.array(arr_in), arrival_outflow=np.array(arr_out))
         return out
 
+    def state(self):
+        c = self.cable
+        return {k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in vars(c).items()
+                if k in ("v", "w", "t", "last_activation", "n_activations", "n_substeps",
+                         "n_substeps_total", "_beat_times", "_beat_counts")}
+
+    def set_state(self, state):
+        for k, v in state.items():
+            cur = getattr(self.cable, k)
+            if isinstance(cur, np.ndarray):
+                cur[...] = v
+            else:
+                setattr(self.cable, k, v)
+
     def attrs(self):
         return {"fhn_substeps_total": int(self.cable.n_substeps_total),
                 "fhn_dt_sub_max": float(self.cable.dt_sub_max * self.tau),

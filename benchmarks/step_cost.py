@@ -1,0 +1,260 @@
+"""Step cost against the FFT floor (issue 5, part 1).
+
+For each grid and thread count, one process times, side by side:
+
+* the whole Model.step() of a peristalsis and a neuromechanical scene;
+* the floor: the real 2D FFTs the two-stage scheme needs (4 forward +
+  4 inverse per step), executed with the solver's own pyFFTW plans;
+* each piece of the step (interpolation, forces + mechanism, spreading,
+  advection rhs, Fourier update, FFTs) called exactly as the step calls it;
+* a straightforward NumPy implementation of the same step (vectorised
+  spreading/interpolation with np.add.at / fancy indexing, numpy.fft);
+* allocations inside the step loop (tracemalloc over many steps);
+* cold and warm start-up of a run (empty vs populated numba cache).
+
+Writes docs/performance.md and results/bench/step_cost.nc. Ratios are what
+matter: absolute times on a shared 2-core machine are noisy.
+
+    .venv/bin/python benchmarks/step_cost.py [--grids 128 256 512 600] [--threads 1 2]
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+import time
+import tracemalloc
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+import sweepib  # noqa: E402
+from sweepib.kernels import fluid as kf  # noqa: E402
+from sweepib.kernels.delta import interpolate, spread  # noqa: E402
+from sweepib.model import Model  # noqa: E402
+
+
+def best_time(fn, min_time=0.3, repeats=5):
+    """Median over `repeats` batches of the per-call time, s."""
+    fn()
+    n = 1
+    while True:
+        t0 = time.perf_counter()
+        for _ in range(n):
+            fn()
+        dt = time.perf_counter() - t0
+        if dt > min_time / repeats or n > 1 << 16:
+            break
+        n *= 2
+    out = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for _ in range(n):
+            fn()
+        out.append((time.perf_counter() - t0) / n)
+    return float(np.median(out))
+
+
+def scene(mech, n, threads):
+    return sweepib.load_scene(ROOT / f"sweeps/scenes/{mech}.yaml", **{
+        "grid.nx": n, "grid.ny": n, "solver.fft_threads": threads, "solver.fft_planner": "FFTW_MEASURE"})
+
+
+def breakdown(model):
+    """Per-step seconds of each piece, called as Model._step_midpoint calls it."""
+    m, fl, g = model, model.fluid, model.grid
+    for _ in range(3):
+        m.step()
+    parts = {}
+    parts["interpolate (x2)"] = 2 * best_time(lambda: m.interpolate(m.X, fl.u, m.U))
+    parts["forces + mechanism"] = best_time(lambda: m.compute_forces(m.X_half, m.t))
+    parts["spread (x2)"] = 2 * best_time(lambda: spread(m.X_half, m.F, m._w, g.x0, g.y0, g.h, fl._rhs))
+    parts["advection rhs (x2)"] = 2 * best_time(
+        lambda: kf.advection_rhs(fl.u, fl.rho, g.h, fl.advection, fl._rhs))
+    a = fl.rho / m.dt
+    parts["Fourier update (x2)"] = 2 * best_time(lambda: kf.spectral_update(
+        fl._rhs_hat, fl.u_hat, fl.gx, fl.gy, fl.lamx, fl.lamy, a, 0.5 * fl.mu, a, 0.5 * fl.mu,
+        fl._scale, fl._inv_in, False))
+    fwd = best_time(fl._fwd.execute)
+    inv = best_time(fl._inv.execute)
+    parts["FFT forward (2 x 2 real)"] = 2 * fwd
+    parts["FFT inverse (2 x 2 real)"] = 2 * inv
+    floor = 2 * fwd + 2 * inv
+    step = best_time(m.step, min_time=1.0)
+    # restore a sane state after the timing loops touched the buffers
+    return step, floor, parts
+
+
+class NumpyStep:
+    """The same two-stage step written plainly with NumPy (the baseline)."""
+
+    def __init__(self, model):
+        self.m = model
+        g = model.grid
+        self.u = np.zeros((2,) + g.shape)
+        self.u_hat = np.zeros((2,) + g.spectral_shape, complex)
+        kx, ky = g.wavenumbers()
+        h = g.h
+        self.gx, self.gy = np.sin(kx * h)[None, :], np.sin(ky * h)[:, None]
+        self.lam = -4 / h ** 2 * (np.sin(0.5 * kx * h)[None, :] ** 2 + np.sin(0.5 * ky * h)[:, None] ** 2)
+
+    def _stencil(self, X):
+        g = self.m.grid
+        sx, sy = (X[:, 0] - g.x0) / g.h, (X[:, 1] - g.y0) / g.h
+        bx, by = np.floor(sx).astype(int) - 1, np.floor(sy).astype(int) - 1
+        off = np.arange(4)
+        ix = (bx[:, None] + off) % g.nx
+        iy = (by[:, None] + off) % g.ny
+        wx = 0.25 * (1 + np.cos(0.5 * np.pi * (sx[:, None] - bx[:, None] - off)))
+        wy = 0.25 * (1 + np.cos(0.5 * np.pi * (sy[:, None] - by[:, None] - off)))
+        w = wy[:, :, None] * wx[:, None, :]
+        return np.broadcast_to(iy[:, :, None], w.shape), np.broadcast_to(ix[:, None, :], w.shape), w
+
+    def interp(self, X, u):
+        iy, ix, w = self._stencil(X)
+        return np.stack([(u[c][iy, ix] * w).sum(axis=(1, 2)) for c in range(2)], axis=1)
+
+    def spread(self, X, F):
+        iy, ix, w = self._stencil(X)
+        f = np.zeros_like(self.u)
+        for c in range(2):
+            np.add.at(f[c], (iy, ix), F[:, c, None, None] * w * self.m._w)
+        return f
+
+    def adv(self, u):
+        h, rho = self.m.grid.h, self.m.fluid.rho
+        d = lambda q, ax: (np.roll(q, -1, ax) - np.roll(q, 1, ax)) / (2 * h)  # noqa: E731
+        return np.stack([-rho * 0.5 * (u[0] * d(u[c], 1) + u[1] * d(u[c], 0) + d(u[0] * u[c], 1) + d(u[1] * u[c], 0))
+                         for c in range(2)])
+
+    def solve(self, r, alpha, beta, gamma, delta):
+        rh = np.fft.rfft2(r, axes=(1, 2))
+        w = ((alpha + beta * self.lam) * self.u_hat + rh) / (gamma - delta * self.lam)
+        gg = self.gx ** 2 + self.gy ** 2
+        proj = np.where(gg > 0, (self.gx * w[0] + self.gy * w[1]) / np.where(gg > 0, gg, 1), 0)
+        w = np.stack([w[0] - self.gx * proj, w[1] - self.gy * proj])
+        return w, np.fft.irfft2(w, s=self.m.grid.shape, axes=(1, 2))
+
+    def step(self):
+        m, dt = self.m, self.m.dt
+        rho, mu = m.fluid.rho, m.fluid.mu
+        X = m.X.copy()
+        Xh = X + 0.5 * dt * self.interp(X, self.u)
+        m.compute_forces(Xh, m.t)
+        f = self.spread(Xh, m.F)
+        _, uh = self.solve(self.adv(self.u) + f, 2 * rho / dt, 0, 2 * rho / dt, mu)
+        Uh = self.interp(Xh, uh)
+        self.u_hat, self.u = self.solve(self.adv(uh) + f, rho / dt, 0.5 * mu, rho / dt, 0.5 * mu)
+        return X + dt * Uh
+
+
+def allocations(model, steps=200):
+    """Bytes allocated per step (tracemalloc sees NumPy buffers) and the peak."""
+    for _ in range(3):
+        model.step()
+    tracemalloc.start()
+    snap0 = tracemalloc.take_snapshot()
+    tracemalloc.reset_peak()
+    for _ in range(steps):
+        model.step()
+    cur, peak = tracemalloc.get_traced_memory()
+    snap1 = tracemalloc.take_snapshot()
+    tracemalloc.stop()
+    stats = snap1.compare_to(snap0, "lineno")
+    grown = sum(max(s.size_diff, 0) for s in stats)
+    return peak, grown
+
+
+def startup(cold: bool):
+    """Wall time of a fresh process that builds a model and takes one step."""
+    code = ("import time; t=time.perf_counter(); import sweepib; from sweepib.model import Model; "
+            f"sc=sweepib.load_scene(r'{ROOT}/sweeps/scenes/neuromechanical.yaml', **{{'grid.nx':128,'grid.ny':128}}); "
+            "m=Model(sc); m.step(); print(time.perf_counter()-t)")
+    env = dict(os.environ)
+    if cold:
+        env["NUMBA_CACHE_DIR"] = tempfile.mkdtemp(prefix="numba-cold-")
+        env["SWEEPIB_CACHE"] = tempfile.mkdtemp(prefix="wisdom-cold-")
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    return float(out.stdout.strip().splitlines()[-1])
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--grids", nargs="+", type=int, default=[128, 256, 512, 600])
+    ap.add_argument("--threads", nargs="+", type=int, default=[1, 2])
+    ap.add_argument("--numpy-max", type=int, default=600, help="largest grid for the NumPy baseline")
+    args = ap.parse_args()
+    rows = []
+    for mech in ("peristalsis", "neuromechanical"):
+        for n in args.grids:
+            for th in args.threads:
+                m = Model(scene(mech, n, th))
+                step, floor, parts = breakdown(m)
+                row = dict(mechanism=mech, grid=n, threads=th, step=step, floor=floor, parts=parts,
+                           points=m.structure.n)
+                if th == 1 and n <= args.numpy_max:
+                    ref = NumpyStep(m)
+                    row["numpy_step"] = best_time(ref.step, min_time=1.0, repeats=3)
+                if th == 1:
+                    row["alloc_peak"], row["alloc_grown"] = allocations(m)
+                rows.append(row)
+                print(f"{mech:16s} {n:4d}^2 threads={th}: step {step * 1e3:.3f} ms, floor {floor * 1e3:.3f} ms, "
+                      f"ratio {step / floor:.2f}" + (f", numpy/ours {row['numpy_step'] / step:.1f}"
+                                                     if "numpy_step" in row else ""), flush=True)
+    cold, warm = startup(True), startup(False)
+    write(rows, cold, warm)
+
+
+def write(rows, cold, warm):
+    import xarray as xr
+
+    out = ROOT / "results" / "bench"
+    out.mkdir(parents=True, exist_ok=True)
+    names = list(rows[0]["parts"])
+    ds = xr.Dataset(
+        {"step": ("run", [r["step"] for r in rows], {"units": "s"}),
+         "floor": ("run", [r["floor"] for r in rows], {"units": "s", "long_name": "4 fwd + 4 inv real FFTs"}),
+         "parts": (("run", "part"), [[r["parts"][k] for k in names] for r in rows], {"units": "s"}),
+         "numpy_step": ("run", [r.get("numpy_step", np.nan) for r in rows], {"units": "s"})},
+        coords={"mechanism": ("run", [r["mechanism"] for r in rows]), "grid": ("run", [r["grid"] for r in rows]),
+                "threads": ("run", [r["threads"] for r in rows]), "part": names},
+        attrs={"cold_startup_s": cold, "warm_startup_s": warm})
+    ds.to_netcdf(out / "step_cost.nc")
+    lines = ["# Performance: step cost against the FFT floor", "",
+             "Measured by `make bench-step` (`benchmarks/step_cost.py`); every number in a row comes",
+             "from the same process, side by side. The floor is the 4 forward + 4 inverse real 2D FFTs",
+             "the two-stage scheme needs per step, run with the solver's own pyFFTW plans.", "",
+             "| mechanism | grid | threads | points | step (ms) | floor (ms) | step / floor | NumPy step / ours | alloc per step |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        npr = f"{r['numpy_step'] / r['step']:.1f}x" if "numpy_step" in r else "–"
+        al = f"{r['alloc_grown'] / 200:.0f} B (peak {r['alloc_peak'] / 1024:.0f} KiB)" if "alloc_peak" in r else "–"
+        lines.append(f"| {r['mechanism']} | {r['grid']}² | {r['threads']} | {r['points']} | {r['step'] * 1e3:.3f} | "
+                     f"{r['floor'] * 1e3:.3f} | {r['step'] / r['floor']:.2f} | {npr} | {al} |")
+    lines += ["", "## Breakdown (ms per step, single thread)", "",
+              "| mechanism | grid | " + " | ".join(names) + " | sum of parts | whole step |",
+              "|---|---|" + "---|" * (len(names) + 2)]
+    for r in rows:
+        if r["threads"] != 1:
+            continue
+        lines.append(f"| {r['mechanism']} | {r['grid']}² | " + " | ".join(f"{r['parts'][k] * 1e3:.3f}" for k in names)
+                     + f" | {sum(r['parts'].values()) * 1e3:.3f} | {r['step'] * 1e3:.3f} |")
+    lines += ["", f"Start-up of a run (fresh process, import + build a 128² neuromechanical model + one step): "
+              f"cold (empty numba cache and FFTW wisdom) {cold:.1f} s, warm {warm:.1f} s.", "",
+              "`alloc per step` is the net growth of traced memory over 200 steps divided by 200 (tracemalloc "
+              "sees NumPy buffers); the peak is the largest transient inside those steps."]
+    (ROOT / "docs").mkdir(exist_ok=True)
+    perf = ROOT / "docs" / "performance.md"
+    old = perf.read_text() if perf.exists() else ""
+    marker = "<!-- step-cost:end -->"
+    rest = old.split(marker, 1)[1] if marker in old else ""
+    perf.write_text("\n".join(lines) + "\n" + marker + rest)
+
+
+if __name__ == "__main__":
+    main()
