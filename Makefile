@@ -9,8 +9,9 @@ OUT    ?= results/run.nc
 PRESET ?= standard
 JOBS   ?= 2
 BACKEND ?= loky
+SCHEDULER ?=
 
-.PHONY: all run test sweep-wo sweep-freq bench clean-venv
+.PHONY: all run test sweep-wo sweep-freq bench bench-stability clean-venv
 
 all: run
 
@@ -30,8 +31,18 @@ run: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
 
-sweep-wo sweep-freq bench: $(STAMP)
-	@echo "$@: not implemented yet" >&2; exit 1
+## the paper's sweeps: run (resumable; finished jobs are skipped), gather -> results/<sweep>.nc, plot
+## PRESET=quick|standard|paper, JOBS=N, BACKEND=loky|dask, SCHEDULER=tcp://HOST:PORT (dask)
+sweep-wo sweep-freq: $(STAMP)
+	$(BIN)/sweepib sweep sweeps/$(@:sweep-%=%).yaml --preset $(PRESET) --jobs $(JOBS) --backend $(BACKEND) $(if $(SCHEDULER),--scheduler $(SCHEDULER))
+	$(BIN)/sweepib plot results/$(@:sweep-%=%).nc
+
+## benchmarks (tables in docs/, data in results/bench/)
+bench: bench-stability
+
+## largest stable dt map, fitted law, dt: auto and divergence checks -> docs/stability.md
+bench-stability: $(STAMP)
+	$(BIN)/python benchmarks/stability.py
 
 clean-venv:
 	rm -rf $(VENV)

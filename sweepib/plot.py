@@ -1,0 +1,224 @@
+"""plot: PNG figures of sweep cubes and single runs (matplotlib, Agg).
+
+:func:`plot_file` looks at what a NetCDF file holds and writes, next to it:
+
+- a cube (``results/wo.nc``): ``<stem>_u_mean.png`` (u_mean against the
+  swept number, Wo on a log axis, one line per mechanism / conduction mode;
+  open markers = the job did not finish ``ok``) and ``<stem>_u_section.png``
+  (u/U against t/T at Wo = 1 or f = 1 Hz, one line per mechanism / mode);
+- a run (``results/run.nc``): ``<stem>_trace.png`` (u/U against t/T above the
+  heart-wall gap kymograph, with the FHN potential ``v(time, fhn_node)``
+  beside it when the run has one) and, if the run saved fields,
+  ``<stem>_snapshots.png`` (vorticity, boundary and tracers at T/4, T/2,
+  3T/4 and T of the last complete period).
+
+Figures are built on :class:`matplotlib.figure.Figure` directly, so plotting
+never changes the pyplot backend of the caller.
+"""
+from __future__ import annotations
+
+import itertools
+import math
+from pathlib import Path
+
+import numpy as np
+from matplotlib.figure import Figure
+
+_X_PREFERENCE = ("wo", "frequency")
+
+
+def plot_file(path, out_dir=None) -> list[Path]:
+    """Plot a cube or a run file; return the PNG paths written."""
+    from . import io
+
+    path = Path(path)
+    ds = io.read(path)
+    out = Path(out_dir) if out_dir else path.parent
+    out.mkdir(parents=True, exist_ok=True)
+    prefix = out / path.stem
+    if is_cube(ds):
+        return plot_cube(ds, prefix)
+    return plot_run(ds, prefix)
+
+
+def is_cube(ds) -> bool:
+    return "sweep_name" in ds.attrs and "job" in ds.data_vars
+
+
+def _save(fig, path: Path) -> Path:
+    fig.savefig(path, dpi=120, bbox_inches="tight")
+    return path
+
+
+# ---------------------------------------------------------------------------
+# Cubes
+# ---------------------------------------------------------------------------
+
+def _sweep_dims(ds) -> list[str]:
+    return [d for d in ds.u_mean.dims]
+
+
+def _x_dim(ds) -> str | None:
+    dims = _sweep_dims(ds)
+    for d in _X_PREFERENCE:
+        if d in dims:
+            return d
+    for d in dims:
+        if np.issubdtype(ds[d].dtype, np.number):
+            return d
+    return None
+
+
+def _lines(ds, x: str | None):
+    """(label, selection dict) per line: every combination of the other dims."""
+    others = [d for d in _sweep_dims(ds) if d != x]
+    for combo in itertools.product(*(ds[d].values.tolist() for d in others)):
+        sel = dict(zip(others, combo))
+        label = ", ".join(f"{v}" if isinstance(v, str) else f"{d}={v:g}" for d, v in sel.items())
+        yield label or ds.attrs.get("sweep_name", ""), sel
+
+
+def _axis_label(ds, d: str) -> str:
+    return {"wo": "Womersley number Wo", "frequency": "frequency f (Hz)"}.get(d, ds[d].attrs.get("scene_key", d))
+
+
+def plot_cube(ds, prefix: Path) -> list[Path]:
+    """u_mean against the swept number, and u/U(t/T) at the value nearest 1."""
+    prefix = Path(prefix)
+    x = _x_dim(ds)
+    preset = Path(str(ds.attrs.get("preset", "none"))).stem   # a preset given as a file: its name
+    title = f"{ds.attrs.get('sweep_name', '')} (preset {preset})"
+    written = []
+
+    fig = Figure(figsize=(6.4, 4.2), layout="constrained")
+    ax = fig.add_subplot()
+    if x is None:  # nothing numeric to put on the x axis: one bar per job
+        labels = [lab for lab, _ in _lines(ds, None)]
+        values = [float(ds.u_mean.sel(sel)) for _, sel in _lines(ds, None)]
+        ax.bar(range(len(values)), values)
+        ax.set_xticks(range(len(values)), labels, rotation=30, ha="right")
+    else:
+        xv = ds[x].values.astype(float)
+        for i, (label, sel) in enumerate(_lines(ds, x)):
+            u = ds.u_mean.sel(sel).values.astype(float)
+            ok = ds.status.sel(sel).values == "ok"
+            color = f"C{i % 10}"
+            ax.plot(xv, np.where(ok, u, np.nan), "-o", color=color, label=label)
+            if (~ok).any():
+                ax.plot(xv[~ok], u[~ok], "o", mfc="none", color=color)
+        if x == "wo" or (xv.min() > 0 and xv.max() / xv.min() > 20):
+            ax.set_xscale("log")
+            ax.minorticks_off()
+        ax.set_xticks(xv, [f"{v:g}" for v in xv])
+        ax.set_xlabel(_axis_label(ds, x))
+        if (ds.status.values != "ok").any():
+            ax.plot([], [], "o", mfc="none", color="0.4", label="not ok (diverged / failed / missing)")
+        ax.legend(fontsize="small")
+    ax.axhline(0, color="0.6", lw=0.8)
+    ax.set_ylabel("mean flow u/U (diameters per beat)")
+    ax.set_title(title)
+    written.append(_save(fig, prefix.with_name(prefix.name + "_u_mean.png")))
+
+    if "u_section" in ds and "time" in ds.u_section.dims:
+        fig = Figure(figsize=(6.4, 4.2), layout="constrained")
+        ax = fig.add_subplot()
+        at = {}
+        if x is not None:
+            xv = ds[x].values.astype(float)
+            at = {x: ds[x].values[int(np.argmin(np.abs(np.log(xv / 1.0)) if xv.min() > 0
+                                               else np.abs(xv - 1.0)))]}
+        for i, (label, sel) in enumerate(_lines(ds, x)):
+            u = ds.u_section.sel({**sel, **at})
+            ax.plot(ds.time.values, u.values, color=f"C{i % 10}", label=label, lw=1.2)
+        ax.axhline(0, color="0.6", lw=0.8)
+        ax.set_xlabel("t / T")
+        ax.set_ylabel("u / U")
+        where = f" at {x} = {float(at[x]):g}" if at else ""
+        ax.set_title(f"{title}{where}")
+        ax.legend(fontsize="small")
+        written.append(_save(fig, prefix.with_name(prefix.name + "_u_section.png")))
+    return written
+
+
+# ---------------------------------------------------------------------------
+# Runs
+# ---------------------------------------------------------------------------
+
+def _space_time(ax, fig, t, field, label, cmap, **kw):
+    s = np.linspace(0.0, 1.0, field.shape[1])
+    m = ax.pcolormesh(t, s, field.T, shading="nearest", cmap=cmap, **kw)
+    ax.set_xlabel("t / T")
+    ax.set_ylabel("s / L (inflow -> outflow)")
+    fig.colorbar(m, ax=ax, label=label)
+
+
+def plot_run(ds, prefix: Path) -> list[Path]:
+    """u/U trace + gap kymograph (+ FHN space-time), and field snapshots."""
+    prefix = Path(prefix)
+    t = ds.time.values
+    has_v = "v" in ds and ds.v.dims == ("time", "fhn_node")
+    fig = Figure(figsize=(11 if has_v else 6.4, 6.4), layout="constrained")
+    grid = fig.add_gridspec(2, 2 if has_v else 1, height_ratios=(1, 1.3))
+    ax = fig.add_subplot(grid[0, :])
+    ax.plot(t, ds.u_section.values, lw=1.2)
+    ax.axhline(0, color="0.6", lw=0.8)
+    ax.set_ylabel("u / U")
+    ax.set_xlabel("t / T")
+    status = ds.attrs.get("status", "?")
+    ax.set_title(f"{ds.attrs.get('mechanism', '')}, Wo = {ds.attrs.get('wo', math.nan):.3g}, "
+                 f"f = {ds.attrs.get('frequency', math.nan):.3g} Hz, {ds.attrs.get('grid', '')}: "
+                 f"u_mean = {float(ds.u_mean):.3g} ({status})")
+    if "gap" in ds:
+        _space_time(fig.add_subplot(grid[1, 0]), fig, t, ds.gap.values, "gap / d", "viridis",
+                    vmin=0, vmax=max(1.0, float(np.nanmax(ds.gap.values))))
+    if has_v:
+        axv = fig.add_subplot(grid[1, 1])
+        _space_time(axv, fig, t, ds.v.values, "FHN potential v", "magma")
+        axv.set_title("action potential")
+    written = [_save(fig, prefix.with_name(prefix.name + "_trace.png"))]
+
+    if "snap" in ds.dims:
+        written.append(_save(_snapshots(ds), prefix.with_name(prefix.name + "_snapshots.png")))
+    return written
+
+
+def _pick_snapshots(ts: np.ndarray) -> list[int]:
+    """Indices nearest T/4, T/2, 3T/4, T of the last complete period."""
+    last = max(1.0, math.floor(float(ts.max()) + 1e-9))
+    want = [last - 1 + q for q in (0.25, 0.5, 0.75, 1.0)]
+    picks = []
+    for w in want:
+        i = int(np.argmin(np.abs(ts - w)))
+        if i not in picks:
+            picks.append(i)
+    return picks
+
+
+def _snapshots(ds) -> Figure:
+    ts = ds.snap_time.values
+    picks = _pick_snapshots(ts)
+    fig = Figure(figsize=(3.4 * len(picks), 3.2), layout="constrained")
+    axes = [fig.add_subplot(1, len(picks), k + 1) for k in range(len(picks))]
+    mm = 1e3
+    vort = "vorticity" in ds
+    if vort:
+        w = ds.vorticity.values[picks]
+        lim = float(np.nanpercentile(np.abs(w), 99.5)) or 1.0
+    for ax, i, k in zip(axes, picks, range(len(picks))):
+        if vort:
+            m = ax.pcolormesh(ds.x.values * mm, ds.y.values * mm, ds.vorticity.values[i], shading="nearest",
+                              cmap="RdBu_r", vmin=-lim, vmax=lim)
+        if "boundary_snap" in ds:
+            X = ds.boundary_snap.values[i]
+            ax.plot(X[:, 0] * mm, X[:, 1] * mm, ".", ms=0.5, color="k")
+        if "tracers" in ds:
+            P = ds.tracers.values[i]
+            ax.scatter(P[:, 0] * mm, P[:, 1] * mm, s=1.5, color="tab:green", lw=0, zorder=3)
+        ax.set_aspect("equal")
+        ax.set_title(f"t/T = {ts[i]:.3g}")
+        ax.set_xlabel("x (mm)")
+        if k == 0:
+            ax.set_ylabel("y (mm)")
+    if vort:
+        fig.colorbar(m, ax=axes, label="vorticity (1/s)", shrink=0.8)
+    return fig

@@ -1,0 +1,328 @@
+"""Sweeps: expansion and hashing, strict validation, job files, resume after
+SIGKILL, failure isolation, gathering into a labelled cube, the Dask backend,
+and the analysis page's code. Scenes are tiny (64^2, a few hundredths of a
+period) and never use the neuromechanical mechanism."""
+import os
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+import sweepib
+from sweepib import cli, io
+from sweepib.errors import SceneError
+from sweepib.sweep import (Layout, expand, known_presets, load_preset, load_sweep, run_job,
+                           run_sweep)
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENES = ROOT / "sweeps" / "scenes"
+TINY = {"grid.nx": 64, "grid.ny": 64, "time.periods": 0.05, "solver.fft_planner": "FFTW_ESTIMATE"}
+
+
+def tiny_sweep(name="wo", periods=0.05, mechanisms=("peristalsis", "impedance"), wo=(1, 2), **extra):
+    """A mechanism x wo sweep of tiny scenes (as a mapping, like a sweep file)."""
+    swept = {k for group in extra.get("zip", []) for k in group} | set(extra.get("grid", {}))
+    fixed = {k: v for k, v in {**TINY, "time.periods": periods}.items() if k not in swept}
+    return {"name": name,
+            "scenes": {"mechanism": {m: str(SCENES / f"{m}.yaml") for m in mechanisms}},
+            "preset": "none", "set": fixed, "grid": {"fluid.wo": list(wo)}, **extra}
+
+
+def write_sweep(path, data):
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
+def nc_files(folder):
+    return sorted(p.name for p in Path(folder).glob("*.nc"))
+
+
+# ---------------------------------------------------------------------------
+# Planner
+# ---------------------------------------------------------------------------
+
+def test_expand_is_a_cartesian_product_with_zip_and_exclude():
+    sw = tiny_sweep(wo=(0.5, 1, 2),
+                    zip=[{"time.frequency": [0.5, 2.0], "time.periods": [0.05, 0.1]}],
+                    exclude=[{"mechanism": "impedance", "fluid.wo": [0.5, 2]}])
+    sweep = load_sweep(sw)
+    assert sweep.dims() == ["mechanism", "wo", "frequency"] and sweep.shape() == (2, 3, 2)
+    jobs = expand(sweep)
+    assert len(jobs) == 2 * 3 * 2 - 2 * 2
+    by = {(j.coords["mechanism"], j.coords["wo"], j.coords["frequency"]): j for j in jobs}
+    j = by[("impedance", 1, 2.0)]
+    assert j.scene.mechanism.name == "impedance"
+    assert j.scene.fluid.wo == 1.0 and j.scene.time.frequency == 2.0 and j.scene.time.periods == 0.1
+    assert j.scene.grid.nx == 64 and j.scene.solver.fft_threads == 1
+    assert j.index == (1, 1, 1)
+    assert ("impedance", 0.5, 0.5) not in by
+    assert all(job.digest == job.scene.digest() for job in jobs)
+    assert len({job.digest for job in jobs}) == len(jobs)
+
+
+def test_identical_scenes_share_a_digest_across_sweeps():
+    a = expand(tiny_sweep(name="a", wo=(1, 2)))
+    b = expand(tiny_sweep(name="b", mechanisms=("peristalsis",), wo=(2, 4)))[:1]
+    b2 = expand({"scene": str(SCENES / "peristalsis.yaml"), "preset": "none",
+                 "set": {**TINY, "fluid.wo": 2}})
+    digests = {(j.coords["mechanism"], j.coords["wo"]): j.digest for j in a}
+    assert b[0].digest == b2[0].digest == digests[("peristalsis", 2)]
+    assert digests[("peristalsis", 1)] != digests[("peristalsis", 2)]
+
+
+def test_overrides_layer_base_preset_set_grid(tmp_path):
+    preset = tmp_path / "mine.yaml"
+    preset.write_text("grid.nx: 96\ngrid.ny: 96\ntime.periods: 3\n")
+    sw = {"scene": str(SCENES / "peristalsis.yaml"), "preset": str(preset), "set": {"time.periods": 0.5}}
+    job, = expand(sw)
+    assert (job.scene.grid.nx, job.scene.time.periods) == (96, 0.5)      # set wins over the preset
+    jobs = expand({**sw, "zip": [{"grid.nx": [64, 128], "grid.ny": [64, 128]}]})
+    assert [(j.scene.grid.nx, j.scene.grid.ny) for j in jobs] == [(64, 64), (128, 128)]
+    # grid x zip is a product: the non-square cells fail, naming both entries
+    with pytest.raises(SceneError, match=r"grid.grid.nx, zip\[0\].grid.ny \(job nx=64, ny=128\): grid: cells"):
+        expand({**sw, "grid": {"grid.nx": [64, 128]}, "zip": [{"grid.ny": [64, 128]}]})
+    # --preset overrides the file's preset
+    job, = expand(load_sweep({**sw, "set": {}}, preset="quick"))
+    assert (job.scene.grid.nx, job.scene.time.periods) == (96, 2)
+
+
+@pytest.mark.parametrize("patch, message", [
+    ({"grid": {"fluid.wo": [1, 200]}}, r"grid.fluid.wo \(job mechanism=peristalsis, wo=200\): fluid.wo: 200.0 is out of range"),
+    ({"grid": {"fluid.woo": [1]}}, r"grid.fluid.woo .*unknown key"),
+    ({"grid": {"fluid.wo": 2}}, r"grid.fluid.wo: expected a non-empty list"),
+    ({"grid": {"wo": [1]}}, r"grid: 'wo' is not a dotted scene key"),
+    ({"gird": {}}, r"gird: unknown sweep entry"),
+    ({"zip": [{"time.frequency": [1, 2], "time.periods": [1]}]}, r"zip\[0\]: lists have different lengths"),
+    ({"zip": [{"fluid.wo": [1, 2]}]}, r"zip\[0\].fluid.wo: fluid.wo is already set by grid.fluid.wo"),
+    ({"exclude": [{"wo": 3}]}, r"exclude\[0\]: .* matches no job"),
+    ({"exclude": [{"mu": 3}]}, r"exclude\[0\].mu: not a swept coordinate"),
+    ({"preset": "fastest"}, r"preset 'fastest': unknown; known presets"),
+    ({"set": {**TINY, "time.dt": -1}}, r"set.time.dt .*out of range"),
+    ({"scenes": {"mechanism": {"neuromech": "nowhere.yaml"}}}, r"scenes.mechanism.neuromech: scene file"),
+])
+def test_bad_sweeps_fail_before_any_job_naming_the_entry(patch, message):
+    with pytest.raises(SceneError, match=message):
+        expand(tiny_sweep(**patch))
+
+
+def test_cli_reports_a_bad_sweep_in_one_line_with_status_2(tmp_path, capsys):
+    f = write_sweep(tmp_path / "bad.yaml", {**tiny_sweep(), "grid": {"fluid.wo": [1, 200]}})
+    assert cli.main(["sweep", str(f), "--results", str(tmp_path / "results")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "grid.fluid.wo" in err and "Traceback" not in err
+    assert not (tmp_path / "results").exists()   # nothing started
+
+
+def test_presets_are_provisional_yaml_data():
+    assert {"quick", "standard", "paper"} <= set(known_presets())
+    for name in ("quick", "standard", "paper"):
+        over = load_preset(name)
+        assert over and all(re.match(r"^\w+\.\w+$", k) for k in over)
+        text = (ROOT / "sweepib" / "presets" / f"{name}.yaml").read_text()
+        assert "provisional" in text.lower()
+        job, = expand({"scene": str(SCENES / "peristalsis.yaml"), "preset": name})
+        assert job.scene.grid.nx == over["grid.nx"] and job.scene.time.periods == over["time.periods"]
+    assert expand({"scene": str(SCENES / "peristalsis.yaml"), "preset": "paper"})[0].scene.time.dt == 3.05e-5
+
+
+def test_readme_sweep_example_is_valid(monkeypatch):
+    text = (ROOT / "README.md").read_text().split("## Sweeps", 1)[1]
+    example = yaml.safe_load(re.search(r"```yaml\n(.*?)```", text, flags=re.S).group(1))
+    monkeypatch.chdir(ROOT / "sweeps")   # its paths are relative to sweeps/
+    sweep = load_sweep(example)
+    assert sweep.dims() == ["mechanism", "wo", "nx"]
+    assert len(expand(sweep)) == 2 * 7 * 2 - 2
+
+
+def _has_neuromechanical():
+    from sweepib.mechanisms import MECHANISMS
+    return "neuromechanical" in MECHANISMS and (SCENES / "neuromechanical.yaml").exists()
+
+
+def test_paper_sweep_files_parse():
+    wo, freq = load_sweep(ROOT / "sweeps" / "wo.yaml"), load_sweep(ROOT / "sweeps" / "freq.yaml")
+    assert (wo.name, wo.dims(), wo.shape(), wo.preset) == ("wo", ["mechanism", "wo"], (3, 7), "standard")
+    assert [a.labels for a in wo.axes] == [["peristalsis", "impedance", "neuromechanical"],
+                                          [0.3, 0.5, 1, 2, 4, 8, 16]]
+    assert (freq.dims(), freq.shape()) == (["conduction", "frequency"], (2, 8))
+    assert freq.set["fluid.mu"] == pytest.approx(1025 * 3.5e-5 ** 2 * 2 * np.pi, rel=1e-12)
+    if not _has_neuromechanical():
+        pytest.skip("neuromechanical mechanism not available yet")
+    jobs = expand(freq)
+    assert len(jobs) == 16 and len(expand(wo)) == 21
+    j = next(j for j in jobs if j.coords == {"conduction": "constant", "frequency": 2.2})
+    assert j.scene.mechanism.params.conduction == "constant"
+    assert j.scene.wo == pytest.approx(np.sqrt(2.2), rel=1e-9)   # fixed mu: Wo ~ sqrt(f)
+
+
+# ---------------------------------------------------------------------------
+# Running and gathering
+# ---------------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def cube(tmp_path_factory):
+    """A gathered 2 x 2 (mechanism x wo) sweep named like the paper's."""
+    results = tmp_path_factory.mktemp("results")
+    report = run_sweep(tiny_sweep(), results=results, n_jobs=2, progress=False)
+    return report, results
+
+
+def test_each_job_writes_its_file_and_log(cube):
+    report, results = cube
+    assert report.ran == 4 and report.counts() == {"ok": 4}
+    jobs = expand(tiny_sweep())
+    assert nc_files(results / "wo" / "jobs") == sorted(f"{j.digest}.nc" for j in jobs)
+    assert len(list((results / "wo" / "logs").glob("*.log"))) == 4
+    log = (results / "wo" / "logs" / f"{jobs[0].digest}.log").read_text()
+    assert "status=ok" in log and "mechanism=peristalsis, wo=1" in log
+    j = io.read(results / "wo" / "jobs" / f"{jobs[0].digest}.nc")
+    assert sweepib.scene_from_dataset(j) == jobs[0].scene
+    assert j.attrs["job_time"] > j.attrs["wall_time"] > 0
+    assert not list((results / "wo" / "jobs").glob(".*tmp"))
+
+
+def test_gather_builds_the_documented_cube(cube):
+    report, results = cube
+    assert report.cube == results / "wo.nc"
+    ds = io.read(results / "wo.nc")
+    assert ds.u_mean.dims == ("mechanism", "wo")
+    assert list(ds.mechanism.values) == ["peristalsis", "impedance"]
+    assert ds.wo.values.tolist() == [1.0, 2.0] and ds.wo.attrs["scene_key"] == "fluid.wo"
+    assert ds.u_section.dims == ("mechanism", "wo", "time")
+    assert ds.u_pulse.dims == ("mechanism", "wo", "pulse")
+    assert ds.time.values[0] == 0 and ds.time.values[-1] == pytest.approx(0.05)
+    assert ds.time.attrs["long_name"] == "t / T"
+    for name in ("status", "reason", "job", "wall_time", "setup_time", "job_time"):
+        assert ds[name].dims == ("mechanism", "wo")
+    assert (ds.status == "ok").all() and (ds.wall_time > 0).all()
+    assert yaml.safe_load(ds.attrs["sweep"])["grid"] == {"fluid.wo": [1, 2]}
+    one = io.read(results / "wo" / "jobs" / f"{str(ds.job.sel(mechanism='impedance', wo=2).values)}.nc")
+    assert float(ds.u_mean.sel(mechanism="impedance", wo=2)) == float(one.u_mean)
+    np.testing.assert_array_equal(ds.u_section.sel(mechanism="impedance", wo=2).values, one.u_section.values)
+
+
+def test_rerun_skips_finished_jobs_and_gather_reruns_alone(cube, capsys):
+    _, results = cube
+    before = (results / "wo.nc").stat().st_mtime_ns
+    again = run_sweep(tiny_sweep(), results=results, progress=False, gather_cube=False)
+    assert (again.ran, again.skipped) == (0, 4)
+    # the file now says `preset: quick`, but gather picks the preset of the last run (none)
+    f = write_sweep(results / "wo.yaml", {**tiny_sweep(), "preset": "quick"})
+    assert cli.main(["gather", str(f), "--results", str(results)]) == 0
+    assert capsys.readouterr().out.strip() == str(results / "wo.nc")
+    assert (results / "wo.nc").stat().st_mtime_ns >= before
+    assert (io.read(results / "wo.nc").status == "ok").all()
+
+
+def test_other_sweeps_reuse_identical_scenes(cube):
+    _, results = cube
+    rep = run_sweep(tiny_sweep(name="overlap", mechanisms=("peristalsis",), wo=(2, 4)), results=results,
+                    n_jobs=1, progress=False, gather_cube=False)
+    assert (rep.ran, rep.reused) == (1, 1)
+
+
+def test_failure_is_recorded_and_the_sweep_goes_on(tmp_path):
+    sw = {**tiny_sweep(name="fail", mechanisms=("peristalsis",), wo=(1,)),
+          "grid": {"time.dt": ["auto", 1e-3]}}   # 1e-3 s is far above the stability limit
+    rep = run_sweep(sw, results=tmp_path, n_jobs=2, progress=False)
+    assert rep.counts() == {"ok": 1, "diverged": 1}
+    (label, status, reason), = rep.problems
+    assert status == "diverged" and "dt=0.001" in label and reason
+    ds = io.read(rep.cube)
+    assert ds.status.sel(dt="auto").item() == "ok" and ds.status.sel(dt="0.001").item() == "diverged"
+    assert ds.reason.sel(dt="0.001").item() != ""
+    assert np.isnan(ds.u_section.sel(dt="0.001").values).any()   # stopped early: NaN after the stop
+    # rerunning leaves recorded failures alone; --retry-failed reruns them
+    assert run_sweep(sw, results=tmp_path, progress=False, gather_cube=False).ran == 0
+    assert run_sweep(sw, results=tmp_path, progress=False, retry_failed=True, gather_cube=False).ran == 1
+
+
+def test_a_crashing_job_is_written_as_failed(tmp_path, monkeypatch):
+    job, = expand({"scene": str(SCENES / "peristalsis.yaml"), "preset": "none", "set": TINY})
+
+    def boom(scene, progress=False):
+        raise RuntimeError("boom")
+
+    monkeypatch.setattr(sweepib, "simulate", boom)
+    res = run_job(job, Layout(tmp_path, "crash"))
+    assert (res["status"], res["reason"]) == ("failed", "RuntimeError: boom")
+    ds = io.read(tmp_path / "crash" / "jobs" / f"{job.digest}.nc")
+    assert ds.attrs["status"] == "failed" and sweepib.scene_from_dataset(ds) == job.scene
+    assert "Traceback" in (tmp_path / "crash" / "logs" / f"{job.digest}.log").read_text()
+
+
+def test_killed_sweep_resumes_to_identical_results(cube, tmp_path):
+    """SIGKILL a real `sweepib sweep` mid-run, rerun it: it runs only what is
+    missing and ends with the same cube as the uninterrupted fixture run."""
+    _, reference = cube
+    f = write_sweep(tmp_path / "wo.yaml", tiny_sweep())
+    jobs_dir = tmp_path / "results" / "wo" / "jobs"
+    cmd = [sys.executable, "-m", "sweepib", "sweep", str(f), "--jobs", "2", "-q"]
+    with open(tmp_path / "first.log", "w") as out:
+        proc = subprocess.Popen(cmd + ["--no-gather"], cwd=tmp_path, stdout=out, stderr=out,
+                                start_new_session=True)   # own process group: kill the workers too
+        deadline = time.monotonic() + 120
+        while not nc_files(jobs_dir) and time.monotonic() < deadline and proc.poll() is None:
+            time.sleep(0.01)
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+    done = nc_files(jobs_dir)
+    assert 0 < len(done) < 4, (tmp_path / "first.log").read_text()
+    second = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert second.returncode == 0, second.stderr
+    assert f"ran {4 - len(done)}, skipped {len(done)} finished" in second.stdout
+    assert set(done) <= set(nc_files(jobs_dir)) and len(nc_files(jobs_dir)) == 4
+    a, b = io.read(tmp_path / "results" / "wo.nc"), io.read(reference / "wo.nc")
+    for name in ("u_mean", "u_section", "u_pulse", "gap_min", "status", "job", "steps"):
+        np.testing.assert_array_equal(a[name].values, b[name].values, err_msg=name)
+
+
+def test_dask_local_cluster_runs_the_same_jobs(cube, tmp_path):
+    distributed = pytest.importorskip("dask.distributed")
+    _, results = cube
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:
+        rep = run_sweep(tiny_sweep(), results=tmp_path, backend="dask", scheduler=cluster.scheduler_address,
+                        progress=False)
+    assert rep.ran == 4 and rep.counts() == {"ok": 4}
+    a, b = io.read(rep.cube), io.read(results / "wo.nc")
+    for name in ("u_mean", "u_section", "job"):
+        np.testing.assert_array_equal(a[name].values, b[name].values, err_msg=name)
+
+
+def test_backend_options_are_checked(tmp_path):
+    with pytest.raises(SceneError, match="--scheduler needs --backend dask"):
+        run_sweep(tiny_sweep(), results=tmp_path, scheduler="tcp://127.0.0.1:1")
+    with pytest.raises(SceneError, match="--jobs"):
+        run_sweep(tiny_sweep(), results=tmp_path, n_jobs=0)
+
+
+# ---------------------------------------------------------------------------
+# docs/analysis.md
+# ---------------------------------------------------------------------------
+
+def test_analysis_doc_code_runs_on_tiny_cubes(cube, tmp_path, monkeypatch):
+    """Every ```python block of docs/analysis.md, in order, on a tiny wo.nc
+    and a freq.nc of the same shape (conduction x frequency)."""
+    _, results = cube
+    shutil.copytree(results, tmp_path / "results", dirs_exist_ok=True)
+    wo = io.read(results / "wo.nc")
+    freq = wo.rename(mechanism="conduction", wo="frequency").assign_coords(
+        conduction=["coupled", "constant"], frequency=[0.5, 1.0])
+    freq.attrs["sweep_name"] = "freq"
+    io.write(freq, tmp_path / "results" / "freq.nc")
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("MPLBACKEND", "Agg")
+    text = (ROOT / "docs" / "analysis.md").read_text()
+    blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
+    assert len(blocks) >= 3
+    namespace = {}
+    for code in blocks:
+        exec(compile(code, "docs/analysis.md", "exec"), namespace)
