@@ -81,7 +81,7 @@ class StructureSpec:
     r_outer: float = _f(1.0e-4, 0, INF, lo_open=True, doc="outer radius R1 of the bends, m")
     length: float = _f(2.5e-4, 0, INF, lo_open=True, doc="straight tube length L, m")
     ds_factor: float = _f(0.5, 0, 1, lo_open=True, doc="boundary spacing ds / h (ds <= h)")
-    k_target: float = _f(3.24e6, 0, INF, doc="tether stiffness, N/m^3")
+    k_target: float = _f(1.0e7, 0, INF, doc="tether stiffness, N/m^3")
     k_spring: float = _f(5.6e-7, 0, INF, doc="wall stretching stiffness, N/m")
     k_beam: float = _f(1.0e-17, 0, INF, doc="wall bending stiffness, N m")
     prestrain: float = _f(0.0, 0, 0.5, hi_open=True,
@@ -125,7 +125,9 @@ class MonitorSpec:
     every: int = _f(5, 1, 10000, doc="check every N steps")
     cfl_max: float = _f(0.5, 0, INF, lo_open=True, doc="max |u| dt / h")
     move_max: float = _f(0.5, 0, INF, lo_open=True, doc="max boundary move per step / h")
-    tether_max: float = _f(0.01, 0, INF, lo_open=True, doc="max rigid-wall drift / d")
+    tether_max: float = _f(0.05, 0, INF, lo_open=True, doc="rigid-wall drift / d that stops the run")
+    tether_ok: float = _f(0.01, 0, INF, lo_open=True,
+                          doc="rigid-wall drift / d above which a finished run is flagged (attr tether_ok = 0)")
 
 
 @dataclass(frozen=True)

@@ -214,6 +214,7 @@ class Simulation:
                                else "mean over the (partial) record: fewer than one period"),
             min_gap=float(g.min()) if g.size else np.nan,
             max_tether_drift=float(np.max(s.get("tether", [0.0]))),
+            tether_ok=int(float(np.max(s.get("tether", [0.0]))) <= self.scene.monitor.tether_ok),
             fft_forward=m.fluid.fft_count[0], fft_inverse=m.fluid.fft_count[1],
             k_max=m.k_max,
         )

@@ -90,7 +90,8 @@ def test_overrides_layer_base_preset_set_grid(tmp_path):
         expand({**sw, "grid": {"grid.nx": [64, 128]}, "zip": [{"grid.ny": [64, 128]}]})
     # --preset overrides the file's preset
     job, = expand(load_sweep({**sw, "set": {}}, preset="quick"))
-    assert (job.scene.grid.nx, job.scene.time.periods) == (96, 2)
+    quick = yaml.safe_load((Path(sweepib.__file__).parent / "presets" / "quick.yaml").read_text())
+    assert (job.scene.grid.nx, job.scene.time.periods) == (quick["grid.nx"], quick["time.periods"])
 
 
 @pytest.mark.parametrize("patch, message", [
@@ -120,13 +121,13 @@ def test_cli_reports_a_bad_sweep_in_one_line_with_status_2(tmp_path, capsys):
     assert not (tmp_path / "results").exists()   # nothing started
 
 
-def test_presets_are_provisional_yaml_data():
+def test_presets_are_commented_yaml_data():
     assert {"quick", "standard", "paper"} <= set(known_presets())
     for name in ("quick", "standard", "paper"):
         over = load_preset(name)
         assert over and all(re.match(r"^\w+\.\w+$", k) for k in over)
         text = (ROOT / "sweepib" / "presets" / f"{name}.yaml").read_text()
-        assert "provisional" in text.lower()
+        assert text.lstrip().startswith("#")   # each preset says what it costs and why
         job, = expand({"scene": str(SCENES / "peristalsis.yaml"), "preset": name})
         assert job.scene.grid.nx == over["grid.nx"] and job.scene.time.periods == over["time.periods"]
     assert expand({"scene": str(SCENES / "peristalsis.yaml"), "preset": "paper"})[0].scene.time.dt == 3.05e-5
