@@ -77,9 +77,9 @@ def breakdown(model):
     parts["advection rhs (x2)"] = 2 * best_time(
         lambda: kf.advection_rhs(fl.u, fl.rho, g.h, fl.advection, fl._rhs))
     a = fl.rho / m.dt
+    A, B = fl._factors(a, 0.5 * fl.mu, a, 0.5 * fl.mu)
     parts["Fourier update (x2)"] = 2 * best_time(lambda: kf.spectral_update(
-        fl._rhs_hat, fl.u_hat, fl.gx, fl.gy, fl.lamx, fl.lamy, a, 0.5 * fl.mu, a, 0.5 * fl.mu,
-        fl._scale, fl._inv_in, False))
+        fl._rhs_hat, fl.u_hat, A, B, fl.gx, fl.gy, fl._inv_gg, fl._scale, fl._inv_in, False))
     fwd = best_time(fl._fwd.execute)
     inv = best_time(fl._inv.execute)
     parts["FFT forward (2 x 2 real)"] = 2 * fwd

@@ -107,17 +107,36 @@ class FluidSolver:
                 _save_wisdom()
         self._scale = 1.0 / (nx * ny)
         self.gx, self.gy, self.lamx, self.lamy = grid.symbols()
+        self._lam = self.lamx[None, :] + self.lamy[:, None]
+        gg = self.gx[None, :] ** 2 + self.gy[:, None] ** 2
+        self._inv_gg = np.divide(1.0, gg, out=np.zeros_like(gg), where=gg > 0)
+        self._cache = {}
         self.fft_count = [0, 0]  # forward, inverse (for the benchmarks)
+
+    def _factors(self, alpha, beta, gamma, delta):
+        """Real per-mode factors A = (alpha + beta lam) / (gamma - delta lam)
+        and B = 1 / (gamma - delta lam) of a stage, computed once per dt."""
+        key = (alpha, beta, gamma, delta)
+        if key not in self._cache:
+            if len(self._cache) > 8:   # dt changed: forget old steps
+                self._cache.clear()
+            B = 1.0 / (gamma - delta * self._lam)
+            self._cache[key] = ((alpha + beta * self._lam) * B, B)
+        return self._cache[key]
+
+    def _update(self, factors, store, out_plan):
+        A, B = factors
+        kf.spectral_update(self._rhs_hat, self.u_hat, A, B, self.gx, self.gy, self._inv_gg,
+                           self._scale, self._inv_in, store)
+        self._inverse(out_plan)
 
     # ---- state ---------------------------------------------------------------
     def set_velocity(self, u: np.ndarray) -> None:
         """Set u (2, ny, nx), projecting it to be discretely divergence-free."""
         self._rhs[...] = u
         self._forward()
-        kf.spectral_update(self._rhs_hat, self.u_hat, self.gx, self.gy, self.lamx, self.lamy,
-                           0.0, 0.0, 1.0, 0.0, self._scale, self._inv_in, False)
-        self.u_hat[...] = self._inv_in / self._scale
-        self._inv.execute()
+        self.u_hat[...] = 0.0  # A = 0 below: only r_hat (= FFT(u)) is projected and stored
+        self._update(self._factors(0.0, 0.0, 1.0, 0.0), True, self._inv)
 
     # ---- transforms ----------------------------------------------------------
     def _forward(self):
@@ -142,19 +161,14 @@ class FluidSolver:
         self._rhs_of(self.u, forcing)
         self._forward()
         a = 2.0 * self.rho / dt
-        kf.spectral_update(self._rhs_hat, self.u_hat, self.gx, self.gy, self.lamx, self.lamy,
-                           a, 0.0, a, self.mu, self._scale, self._inv_in, False)
-        self._inverse(self._inv_half)
+        self._update(self._factors(a, 0.0, a, self.mu), False, self._inv_half)
 
     def full_step(self, dt: float, forcing=None) -> None:
         """u <- velocity at t + dt: Crank-Nicolson viscosity, advection at u_half."""
         self._rhs_of(self.u_half, forcing)
         self._forward()
-        a = self.rho / dt
-        m = 0.5 * self.mu
-        kf.spectral_update(self._rhs_hat, self.u_hat, self.gx, self.gy, self.lamx, self.lamy,
-                           a, m, a, m, self._scale, self._inv_in, True)
-        self._inverse(self._inv)
+        a, m = self.rho / dt, 0.5 * self.mu
+        self._update(self._factors(a, m, a, m), True, self._inv)
 
     def euler_step(self, dt: float, forcing=None) -> None:
         """u <- velocity at t + dt, first order: backward-Euler viscosity,
@@ -162,9 +176,7 @@ class FluidSolver:
         self._rhs_of(self.u, forcing)
         self._forward()
         a = self.rho / dt
-        kf.spectral_update(self._rhs_hat, self.u_hat, self.gx, self.gy, self.lamx, self.lamy,
-                           a, 0.0, a, self.mu, self._scale, self._inv_in, True)
-        self._inverse(self._inv)
+        self._update(self._factors(a, 0.0, a, self.mu), True, self._inv)
 
     # ---- derived fields (output steps only) -----------------------------------
     def vorticity(self) -> np.ndarray:

@@ -113,7 +113,11 @@ def test_kernels_match_reference(shape):
     uh = rng.normal(size=(2, ny, nk)) + 1j * rng.normal(size=(2, ny, nk))
     o = np.empty_like(r)
     uh2 = uh.copy()
-    kf.spectral_update(r, uh2, gx, gy, lx, ly, 3.0, 0.2, 3.0, 0.2, 0.5, o, True)
+    lam = lx[None, :] + ly[:, None]
+    B = 1.0 / (3.0 - 0.2 * lam)
+    gg = gx[None, :] ** 2 + gy[:, None] ** 2
+    inv_gg = np.divide(1.0, gg, out=np.zeros_like(gg), where=gg > 0)
+    kf.spectral_update(r, uh2, (3.0 + 0.2 * lam) * B, B, gx, gy, inv_gg, 0.5, o, True)
     ref = kf.spectral_update_reference(r, uh, gx, gy, lx, ly, 3.0, 0.2, 3.0, 0.2)
     assert np.allclose(uh2, ref, rtol=1e-12, atol=1e-12)
     assert np.allclose(o, 0.5 * ref, rtol=1e-12, atol=1e-12)

@@ -38,31 +38,29 @@ def advection_rhs(u, rho, h, with_advection, out):
                 out[c, j, i] = -s * adv
 
 
-@njit(cache=True, error_model="numpy")
-def spectral_update(r_hat, u_hat, gx, gy, lamx, lamy, alpha, beta, gamma, delta,
-                    scale, out_hat, store):
+@njit(cache=True)
+def spectral_update(r_hat, u_hat, A, B, gx, gy, inv_gg, scale, out_hat, store):
     """Helmholtz solve and exact discrete projection, mode by mode.
 
-    w = ((alpha + beta lam) u_hat + r_hat) / (gamma - delta lam), then
-    w -= g (g . w) / |g|^2. Writes scale * w into out_hat (the inverse FFT's
-    input, which FFTW destroys) and, if ``store``, w into u_hat.
-    Shapes: (2, ny, nx//2 + 1) complex; gx, lamx (nx//2+1,), gy, lamy (ny,).
+    w = A u_hat + B r_hat (A, B: the stage's precomputed real factors, see
+    FluidSolver._factors), then w -= g (g . w) / |g|^2 (inv_gg = 1/|g|^2, 0
+    where g = 0). Writes scale * w into out_hat (the inverse FFT's input,
+    which FFTW destroys) and, if ``store``, w into u_hat.
+    Shapes: (2, ny, nx//2 + 1) complex; A, B, inv_gg (ny, nx//2+1);
+    gx (nx//2+1,), gy (ny,).
     """
     ny, nk = r_hat.shape[1], r_hat.shape[2]
     for j in range(ny):
+        g2 = gy[j]
         for i in range(nk):
-            lam = lamx[i] + lamy[j]
-            a = alpha + beta * lam
-            inv = 1.0 / (gamma - delta * lam)
-            wx = (a * u_hat[0, j, i] + r_hat[0, j, i]) * inv
-            wy = (a * u_hat[1, j, i] + r_hat[1, j, i]) * inv
+            a = A[j, i]
+            b = B[j, i]
+            wx = a * u_hat[0, j, i] + b * r_hat[0, j, i]
+            wy = a * u_hat[1, j, i] + b * r_hat[1, j, i]
             g1 = gx[i]
-            g2 = gy[j]
-            gg = g1 * g1 + g2 * g2
-            if gg > 0.0:
-                proj = (g1 * wx + g2 * wy) / gg
-                wx = wx - g1 * proj
-                wy = wy - g2 * proj
+            proj = (g1 * wx + g2 * wy) * inv_gg[j, i]
+            wx = wx - g1 * proj
+            wy = wy - g2 * proj
             out_hat[0, j, i] = scale * wx
             out_hat[1, j, i] = scale * wy
             if store:
