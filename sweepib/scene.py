@@ -102,6 +102,10 @@ class TimeSpec:
                                                          doc="time step, s, or 'auto'"))
     dt_safety: float = _f(0.6, 0, 1, lo_open=True, doc="fraction of the measured stable dt used by 'auto'")
     scheme: str = _c("midpoint", ("midpoint", "euler"), doc="time stepper")
+    early_stop: float | None = _f(None, 0, 1, lo_open=True,
+                                  doc="stop once two consecutive per-period means of u/U differ by less "
+                                      "than this fraction (null: run all periods)")
+    min_periods: int = _f(2, 2, 1000, doc="complete periods before early_stop may act")
 
 
 @dataclass(frozen=True)

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from .diagnostics import SUMMARY_VARIABLES, Probe, summarize
+from .signatures import pulse_stats
 from .model import Model
 from .stability import Monitor
 
@@ -60,6 +61,7 @@ class Simulation:
         self.n_steps = int(round(scene.time.periods * scene.period / self.model.dt))
         self.every_sample = self.model.steps_per_sample
         self.every_snapshot = max(1, int(round(scene.period / out.snapshots_per_period / self.model.dt)))
+        self.every_period = self.every_sample * out.samples_per_period
         self.record = RunRecord(scene)
         self.record.variables.update(self.model.mechanism.variables)
         self.record.coords.update(self.model.mechanism.coords())
@@ -133,6 +135,9 @@ class Simulation:
                     self._sample()
                 if n % self.every_snapshot == 0:
                     self._snapshot()
+                if n % self.every_period == 0 and self._converged():
+                    self.record.attrs["early_stop_period"] = n // self.every_period
+                    break
                 if self.checkpoint_every and n % self.checkpoint_every == 0 and n < self.n_steps:
                     self.save_checkpoint(self.checkpoint_path)
                 if bar is not None and n % 50 == 0:
@@ -147,6 +152,18 @@ class Simulation:
                 bar.close()
             self._finish(status, failure, wall)
         return self.record
+
+    def _converged(self) -> bool:
+        """Opt-in early stop: the last two per-period means agree within
+        ``time.early_stop`` (relative), after ``time.min_periods`` periods."""
+        tol = self.scene.time.early_stop
+        if tol is None:
+            return False
+        t = np.asarray(self.record.series["t"])
+        if t[-1] < self.scene.time.min_periods - 1e-9:
+            return False
+        means = pulse_stats(t, np.asarray(self.record.series["u_section"]))["mean"]
+        return bool(abs(means[-1] - means[-2]) <= tol * abs(means[-1]))
 
     # ---- checkpoint / restart ---------------------------------------------------
     def save_checkpoint(self, path) -> None:
@@ -217,6 +234,8 @@ class Simulation:
             tether_ok=int(float(np.max(s.get("tether", [0.0]))) <= self.scene.monitor.tether_ok),
             fft_forward=m.fluid.fft_count[0], fft_inverse=m.fluid.fft_count[1],
             k_max=m.k_max,
+            early_stop_tolerance=self.scene.time.early_stop if self.scene.time.early_stop else np.nan,
+            early_stopped=int("early_stop_period" in rec.attrs),
         )
         rec.attrs.update(m.mechanism.attrs())
         if status != "ok":

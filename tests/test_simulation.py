@@ -121,3 +121,16 @@ def test_resumed_run_equals_uninterrupted(tmp_path):
 def test_cli_resume_requires_existing_checkpoint(capsys, tmp_path):
     assert cli.main(["run", "--resume", str(tmp_path / "none.ckpt")]) == 2
     assert "--resume" in capsys.readouterr().err
+
+
+def test_early_stop_is_opt_in_and_recorded():
+    sc = _scene("peristalsis", **{"grid.nx": 64, "grid.ny": 64, "time.periods": 6,
+                                  "time.early_stop": 0.2, "time.min_periods": 2})
+    ds = sweepib.simulate(sc)
+    a = ds.attrs
+    assert a["early_stopped"] == 1 and a["early_stop_tolerance"] == 0.2
+    n = a["early_stop_period"]
+    assert 2 <= n < 6 and ds.u_pulse.size == n
+    p = ds.u_pulse.values
+    assert abs(p[-1] - p[-2]) <= 0.2 * abs(p[-1])          # the stated tolerance held
+    assert a["steps"] < a["steps_planned"]

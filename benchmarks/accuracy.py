@@ -1,0 +1,227 @@
+"""Run time against error (issue 5, parts 2 and 4).
+
+Every ladder point is a job of the sweep engine (resumable, 2 workers):
+results/bench/accuracy/<part>/jobs/*.nc. The analysis compares each point
+with the finest run of its ladder and writes docs/accuracy.md,
+docs/skips.md, docs/accuracy.png and results/bench/accuracy_<part>.nc.
+
+Parts:
+  grid   3 mechanisms at Wo = 1, f = 1 Hz, grids 64 ... REF (dt auto)
+  dt     3 mechanisms at 128^2, dt_safety 0.6 / 0.3 / 0.15, midpoint and euler
+  wo     peristalsis and neuromechanical at Wo = 0.3 and 16, grids 64 ... 256
+  skip   the "skip what a scene does not need" table at 128^2
+
+    .venv/bin/python benchmarks/accuracy.py [--parts grid dt wo skip] [--ref 384] [--periods 2]
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from sweepib import io  # noqa: E402
+from sweepib.sweep import run_sweep  # noqa: E402
+
+SCENES = {m: str(ROOT / "sweeps" / "scenes" / f"{m}.yaml") for m in ("peristalsis", "impedance", "neuromechanical")}
+OUT = ROOT / "results" / "bench" / "accuracy"
+
+
+def sweeps(ref: int, periods: float):
+    grids = [n for n in (64, 96, 128, 192, 256, 384, 512, 600) if n <= ref]
+    common = {"time.periods": periods, "outputs.boundary": False}
+    return {
+        "grid": {"name": "grid", "scenes": {"mechanism": SCENES}, "set": {**common, "fluid.wo": 1.0},
+                 "zip": [{"grid.nx": grids, "grid.ny": grids}]},
+        "dt": {"name": "dt", "scenes": {"mechanism": SCENES},
+               "set": {**common, "fluid.wo": 1.0, "grid.nx": 128, "grid.ny": 128},
+               "grid": {"time.scheme": ["midpoint", "euler"], "time.dt_safety": [0.6, 0.3, 0.15]},
+               "exclude": [{"time.scheme": "euler", "time.dt_safety": 0.15}]},
+        "wo": {"name": "wo", "scenes": {"mechanism": {k: SCENES[k] for k in ("peristalsis", "neuromechanical")}},
+               "set": common, "grid": {"fluid.wo": [0.3, 16.0]},
+               "zip": [{"grid.nx": [64, 96, 128, 192, 256], "grid.ny": [64, 96, 128, 192, 256]}]},
+        "skip": {"name": "skip", "scenes": {"mechanism": SCENES},
+                 "set": {**common, "grid.nx": 128},
+                 "grid": {"fluid.wo": [0.3, 1.0], "fluid.advection": [True, False]},
+                 # full box, or cropped to 5e-4 x 3.125e-4 m at the same h
+                 "zip": [{"grid.ny": [128, 80], "grid.ly": [5.0e-4, 3.125e-4]}]},
+    }
+
+
+def last_period(cube, P):
+    t = cube.time.values
+    return (t > P - 1 + 1e-9) & (t <= P + 1e-9)
+
+
+def rel_l2(u, ref):
+    ok = np.isfinite(u) & np.isfinite(ref)
+    return float(np.sqrt(np.sum((u[ok] - ref[ok]) ** 2) / np.sum(ref[ok] ** 2))) if ok.any() else np.nan
+
+
+def analyse_grid(cube, periods, name):
+    """Rows (mechanism, nx, wall, u_mean, err_mean, err_series) vs the finest grid."""
+    rows = []
+    sel = last_period(cube, periods)
+    nxs = cube.nx.values
+    for mech in cube.mechanism.values:
+        c = cube.sel(mechanism=mech)
+        ref_u, ref_s = float(c.u_mean.isel(nx=-1)), c.u_section.isel(nx=-1).values[sel]
+        h = 5e-4 / nxs
+        errs = []
+        for k, n in enumerate(nxs):
+            u = float(c.u_mean.isel(nx=k))
+            e = abs(u - ref_u) / abs(ref_u)
+            es = rel_l2(c.u_section.isel(nx=k).values[sel], ref_s)
+            rows.append(dict(part=name, mechanism=str(mech), nx=int(n), wall=float(c.wall_time.isel(nx=k)),
+                             u_mean=u, err_mean=e, err_series=es, status=str(c.status.isel(nx=k).values)))
+            errs.append(e)
+        errs = np.array(errs[:-1])
+        ok = errs > 0
+        # slope of log(error) against log(h) over the three finest grids
+        order = float(np.polyfit(np.log(h[:-1][ok][-3:]), np.log(errs[ok][-3:]), 1)[0]) if ok.sum() >= 2 else np.nan
+        # Richardson from the two finest grids with that order
+        uf, uc = float(c.u_mean.isel(nx=-1)), float(c.u_mean.isel(nx=-2))
+        r = h[-2] / h[-1]
+        rich = uf + (uf - uc) / (r ** order - 1) if np.isfinite(order) and order > 0 else np.nan
+        rows.append(dict(part=name, mechanism=str(mech), nx=-1, order=order, richardson=rich,
+                         ref_err_est=abs(rich - uf) / abs(rich) if np.isfinite(rich) else np.nan))
+    return rows
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--parts", nargs="+", default=["grid", "dt", "wo", "skip"])
+    ap.add_argument("--ref", type=int, default=384)
+    ap.add_argument("--periods", type=float, default=2)
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--analyse-only", action="store_true")
+    args = ap.parse_args()
+    specs = sweeps(args.ref, args.periods)
+    cubes = {}
+    for part in args.parts:
+        if not args.analyse_only:
+            run_sweep(specs[part], results=OUT, n_jobs=args.jobs)
+        from sweepib.sweep import gather
+        cubes[part] = io.read(gather(specs[part], results=OUT))
+    report(cubes, args)
+
+
+def _fmt(x, f="{:.3g}"):
+    return "–" if x is None or (isinstance(x, float) and not np.isfinite(x)) else f.format(x)
+
+
+def report(cubes, args):
+    lines = ["# Accuracy: run time against error", "",
+             f"Command: `.venv/bin/python benchmarks/accuracy.py --parts {' '.join(cubes)} --ref {args.ref} "
+             f"--periods {args.periods:g}` (jobs under `results/bench/accuracy/`, resumable).", "",
+             f"Every run simulates {args.periods:g} periods from rest; u_mean is the mean of the per-period "
+             "means, the series error is the relative L2 difference of u/U over the last period. Errors are "
+             "against the finest run of the same ladder. Wall times are single-threaded jobs, two at a time "
+             "on this 2-core machine.", ""]
+    if "grid" in cubes:
+        rows = analyse_grid(cubes["grid"], args.periods, "grid")
+        lines += ["## Grid ladder (Wo = 1, f = 1 Hz, dt auto)", "",
+                  "| mechanism | grid | cells across d | wall (s) | u_mean | error u_mean | error u(t), last period | status |",
+                  "|---|---|---|---|---|---|---|---|"]
+        for r in rows:
+            if r["nx"] > 0:
+                lines.append(f"| {r['mechanism']} | {r['nx']}² | {3.5e-5 / (5e-4 / r['nx']):.1f} | {r['wall']:.0f} | "
+                             f"{r['u_mean']:.4f} | {_fmt(r['err_mean'])} | {_fmt(r['err_series'])} | {r['status']} |")
+        lines += ["", "| mechanism | observed order (u_mean, 3 finest) | Richardson u_mean | est. error of the reference |",
+                  "|---|---|---|---|"]
+        for r in rows:
+            if r["nx"] < 0:
+                lines.append(f"| {r['mechanism']} | {_fmt(r['order'], '{:.2f}')} | {_fmt(r['richardson'], '{:.4f}')} "
+                             f"| {_fmt(r['ref_err_est'])} |")
+        lines.append("")
+        plot(rows, cubes)
+        lines += ["![error vs wall time](accuracy.png)", ""]
+    if "wo" in cubes:
+        c = cubes["wo"]
+        lines += ["## Womersley extremes (grid ladder, reference 256²)", "",
+                  "| mechanism | Wo | grid | wall (s) | u_mean | error u_mean | error u(t) |", "|---|---|---|---|---|---|---|"]
+        for wo in c.wo.values:
+            rows = analyse_grid(c.sel(wo=wo), args.periods, "wo")
+            for r in rows:
+                if r["nx"] > 0:
+                    lines.append(f"| {r['mechanism']} | {wo:g} | {r['nx']}² | {r['wall']:.0f} | {r['u_mean']:.4f} | "
+                                 f"{_fmt(r['err_mean'])} | {_fmt(r['err_series'])} |")
+        lines.append("")
+    if "dt" in cubes:
+        c = cubes["dt"]
+        sel = last_period(c, args.periods)
+        lines += ["## Time step and scheme (128², Wo = 1)", "",
+                  "Reference: midpoint scheme at dt_safety 0.15 (a quarter of the default step).", "",
+                  "| mechanism | scheme | dt_safety | dt (s) | wall (s) | u_mean | error u_mean | error u(t) | status |",
+                  "|---|---|---|---|---|---|---|---|---|"]
+        for mech in c.mechanism.values:
+            ref = c.sel(mechanism=mech, scheme="midpoint", dt_safety=0.15)
+            for sch in c.scheme.values:
+                for ds_ in c.dt_safety.values:
+                    x = c.sel(mechanism=mech, scheme=sch, dt_safety=ds_)
+                    u = float(x.u_mean)
+                    lines.append(f"| {mech} | {sch} | {ds_:g} | {_fmt(float(x.run_dt) if 'run_dt' in x else np.nan)} | "
+                                 f"{float(x.wall_time):.0f} | {u:.4f} | {_fmt(abs(u - float(ref.u_mean)) / abs(float(ref.u_mean)))} | "
+                                 f"{_fmt(rel_l2(x.u_section.values[sel], ref.u_section.values[sel]))} | {x.status.values} |")
+        lines.append("")
+    (ROOT / "docs" / "accuracy.md").write_text("\n".join(lines) + "\n")
+    if "skip" in cubes:
+        skips(cubes["skip"], args)
+    for p, c in cubes.items():
+        io.write(c, ROOT / "results" / "bench" / f"accuracy_{p}.nc")
+
+
+def skips(c, args):
+    lines = ["# Skip what a scene does not need", "",
+             f"Command: `.venv/bin/python benchmarks/accuracy.py --parts skip --periods {args.periods:g}`. "
+             "128 x 128 cells of h = 3.9e-6 m, f = 1 Hz; speed-up and Δu_mean against the full 5e-4 m box "
+             "with advection, all run side by side in one sweep.", "",
+             "| optimisation | mechanism | Wo | wall (s) | speed-up | u_mean | Δu_mean (relative) | within 1 % |",
+             "|---|---|---|---|---|---|---|---|"]
+    variants = {"cropped box (ly = 3.125e-4 m, 128 x 80)": dict(ny=80, advection=True),
+                "no advection": dict(ny=128, advection=False),
+                "both": dict(ny=80, advection=False)}
+    for mech in c.mechanism.values:
+        for wo in c.wo.values:
+            base = c.sel(mechanism=mech, wo=wo, ny=128, advection=True)
+            w0, u0 = float(base.wall_time), float(base.u_mean)
+            for label, sel in variants.items():
+                x = c.sel(mechanism=mech, wo=wo, **sel)
+                w, u = float(x.wall_time), float(x.u_mean)
+                d = abs(u - u0) / abs(u0)
+                lines.append(f"| {label} | {mech} | {wo:g} | {w:.0f} | {w0 / w:.2f}x | {u:.4f} | {d:.3g} | "
+                             f"{'yes' if d < 0.01 else 'no'} |")
+    lines += ["", "Other skips are structural and always on: pressure, vorticity and tracers are computed only",
+              "on snapshot steps and only when `outputs.fields` asks; springs and beams act only on the heart",
+              "section plus `structure.elastic_margin` points, the rest of the walls only carries tethers;",
+              "no FHN cable, muscle springs or pericardium is built outside the neuromechanical mechanism",
+              "(tests/test_neuromechanical.py::test_other_mechanisms_build_no_fhn_or_muscles)."]
+    (ROOT / "docs" / "skips.md").write_text("\n".join(lines) + "\n")
+
+
+def plot(rows, cubes):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(6, 4.2))
+    for mech in sorted({r["mechanism"] for r in rows}):
+        rr = [r for r in rows if r["mechanism"] == mech and r["nx"] > 0 and r["err_mean"] > 0]
+        ax.loglog([r["wall"] for r in rr], [r["err_mean"] for r in rr], "o-", label=mech)
+        for r in rr:
+            ax.annotate(f"{r['nx']}", (r["wall"], r["err_mean"]), fontsize=7, xytext=(3, 3),
+                        textcoords="offset points")
+    ax.axhline(0.05, color="k", ls=":", lw=0.8)
+    ax.set_xlabel("wall time per run (s)")
+    ax.set_ylabel("relative error of u_mean")
+    ax.set_title("run time against error (Wo = 1; labels: grid)")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(ROOT / "docs" / "accuracy.png", dpi=110)
+
+
+if __name__ == "__main__":
+    main()
