@@ -17,28 +17,24 @@ from numba import njit
 
 
 @njit(cache=True, inline="always")
-def _weights(s):
-    """Base index and the four kernel weights for a coordinate in cells.
+def _axis(s, n):
+    """The four periodic node indices and kernel weights along one axis for
+    a coordinate s in cells.
 
     With r = s - base in [1, 2) the four distances are r, r-1, r-2, r-3 and
     cos(pi (r - k) / 2) cycles through c, s, -c, -s (c = cos, s = sin of
-    pi r / 2): one sine and one cosine instead of four cosines.
+    pi r / 2): one sine and one cosine instead of four cosines; one modulo
+    instead of four.
     """
     base = math.floor(s) - 1
     theta = 0.5 * math.pi * (s - base)
     c = math.cos(theta)
     sn = math.sin(theta)
-    return base, 0.25 * (1.0 + c), 0.25 * (1.0 + sn), 0.25 * (1.0 - c), 0.25 * (1.0 - sn)
-
-
-@njit(cache=True, inline="always")
-def _wrap4(base, n):
-    """The four periodic indices base .. base + 3 (one modulo, not four)."""
     i0 = base % n
     i1 = i0 + 1 if i0 + 1 < n else i0 + 1 - n
     i2 = i1 + 1 if i1 + 1 < n else i1 + 1 - n
     i3 = i2 + 1 if i2 + 1 < n else i2 + 1 - n
-    return i0, i1, i2, i3
+    return (i0, i1, i2, i3), (0.25 * (1.0 + c), 0.25 * (1.0 + sn), 0.25 * (1.0 - c), 0.25 * (1.0 - sn))
 
 
 @njit(cache=True)
@@ -47,12 +43,8 @@ def spread(X, F, w, x0, y0, h, out):
     ny, nx = out.shape[1], out.shape[2]
     inv_h = 1.0 / h
     for p in range(X.shape[0]):
-        bx, a0, a1, a2, a3 = _weights((X[p, 0] - x0) * inv_h)
-        by, b0, b1, b2, b3 = _weights((X[p, 1] - y0) * inv_h)
-        wx = (a0, a1, a2, a3)
-        wy = (b0, b1, b2, b3)
-        ix = _wrap4(bx, nx)
-        iy = _wrap4(by, ny)
+        ix, wx = _axis((X[p, 0] - x0) * inv_h, nx)
+        iy, wy = _axis((X[p, 1] - y0) * inv_h, ny)
         fx = F[p, 0] * w
         fy = F[p, 1] * w
         for b in range(4):
@@ -71,12 +63,8 @@ def interpolate(X, u, x0, y0, h, out):
     ny, nx = u.shape[1], u.shape[2]
     inv_h = 1.0 / h
     for p in range(X.shape[0]):
-        bx, a0, a1, a2, a3 = _weights((X[p, 0] - x0) * inv_h)
-        by, b0, b1, b2, b3 = _weights((X[p, 1] - y0) * inv_h)
-        wx = (a0, a1, a2, a3)
-        wy = (b0, b1, b2, b3)
-        ix = _wrap4(bx, nx)
-        iy = _wrap4(by, ny)
+        ix, wx = _axis((X[p, 0] - x0) * inv_h, nx)
+        iy, wy = _axis((X[p, 1] - y0) * inv_h, ny)
         sx = 0.0
         sy = 0.0
         for b in range(4):
