@@ -88,6 +88,17 @@ def _cmd_plot(args) -> int:
     return 0
 
 
+def _cmd_report(args) -> int:
+    from .report import build_report
+
+    res = build_report(args.wo, None if args.freq == "none" else args.freq, preset=args.preset,
+                       results=args.results, out=args.out, run=not args.no_run, n_jobs=args.jobs,
+                       backend=args.backend, scheduler=args.scheduler, progress=not args.quiet)
+    print(res["html"])
+    print(res["markdown"])
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="sweepib", description=__doc__.splitlines()[0])
     p.add_argument("-v", "--verbose", action="store_true", help="debug logging")
@@ -138,6 +149,20 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("file", help="a cube (results/wo.nc) or a run (results/run.nc)")
     pl.add_argument("-o", "--out-dir", help="folder for the PNGs (default: next to the file)")
     pl.set_defaults(func=_cmd_plot)
+    rp = sub.add_parser("report", help="run what is missing of the study, then write "
+                                       "results/report/index.html and report.md")
+    rp.add_argument("--preset", help="resolution preset for every sweep (default: the sweep files' `preset:`)")
+    rp.add_argument("--wo", default="sweeps/wo.yaml", help="Womersley sweep (default sweeps/wo.yaml)")
+    rp.add_argument("--freq", default="sweeps/freq.yaml",
+                    help="frequency sweep (default sweeps/freq.yaml; 'none' for no frequency section)")
+    rp.add_argument("--results", default="results", help="results folder of the sweeps (default: results)")
+    rp.add_argument("-o", "--out", help="report folder (default: RESULTS/report)")
+    rp.add_argument("-j", "--jobs", type=int, default=2, help="worker processes, one thread each (default 2)")
+    rp.add_argument("--backend", choices=("loky", "dask"), default="loky")
+    rp.add_argument("--scheduler", metavar="ADDR", help="dask scheduler address (with --backend dask)")
+    rp.add_argument("--no-run", action="store_true", help="only gather what has run (missing jobs stay missing)")
+    rp.add_argument("-q", "--quiet", action="store_true", help="no progress bars")
+    rp.set_defaults(func=_cmd_report)
     return p
 
 

@@ -16,6 +16,7 @@ import numpy as np
 import xarray as xr
 
 from . import __version__
+from .diagnostics import SUMMARY_VARIABLES
 from .grid import Grid
 from .scene import scene_from_yaml
 
@@ -244,6 +245,15 @@ def build_cube(dims, extra, cells, attrs) -> xr.Dataset:
             for index, v in per.items():
                 arr[index + (slice(0, v.size),)] = v.values
             data[name] = (names + [dim], arr, var_attrs[name])
+    # the paper's signatures are always in a cube (NaN where no job measured them,
+    # e.g. runs shorter than one period), so analyses need not test for them
+    for name, (vdims, units, long) in SUMMARY_VARIABLES.items():
+        if name in data:
+            continue
+        for dim in vdims:
+            ragged_len.setdefault(dim, 0)
+        arr = np.full(shape + tuple(ragged_len[d] for d in vdims), np.nan)
+        data[name] = (names + list(vdims), arr, {"units": units, "long_name": long})
     for dim, n in ragged_len.items():   # pad every per-period variable to a common length
         coords[dim] = (dim, np.arange(n), {"long_name": "period index" if dim == "pulse" else f"{dim} index"})
         for name, (dd, arr, a) in list(data.items()):
@@ -260,3 +270,59 @@ def build_cube(dims, extra, cells, attrs) -> xr.Dataset:
     data = {(f"run_{k}" if k in coords else k): v for k, v in data.items()}
     attrs = dict(attrs, sweepib_version=__version__)
     return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+#: Fits of :func:`add_nonlinearity`, in the order of its ``fit`` coordinate.
+NONLINEARITY_FITS = ("origin", "affine")
+
+
+def add_nonlinearity(cube: xr.Dataset, dim: str = "frequency") -> xr.Dataset:
+    """Add how far ``u_mean`` is from linear in the swept number ``dim``.
+
+    For every combination of the cube's other sweep dims (e.g. each
+    ``conduction`` mode) the ``ok`` jobs' ``u_mean`` against ``dim`` is fitted
+    through the origin (u = b f) and affinely (u = a + b f)
+    (:func:`sweepib.signatures.nonlinearity`).
+
+    Adds, on the other dims plus ``fit`` (``origin``, ``affine``):
+
+    - ``nonlinearity``: relative residual RMS(u - fit) / RMS(u) of u_mean (u/U);
+      0 = exactly linear;
+    - ``nonlinearity_speed``: the same for the dimensional mean speed
+      u_mean U (U = d f, so u_mean f up to the constant d);
+    - ``nonlinearity_slope``, ``nonlinearity_intercept``: the u_mean fits
+      (intercept 0 for ``origin``);
+
+    and ``nonlinearity_points`` (the number of ok jobs used) on the other dims.
+    """
+    from .signatures import nonlinearity
+
+    u = cube.u_mean.where(cube.status == "ok")
+    others = [d for d in u.dims if d != dim]
+    u = u.transpose(*others, dim)
+    f = cube[dim].values.astype(float)
+    shape = u.shape[:-1]
+    res, speed, slope, icpt = (np.full(shape + (2,), np.nan) for _ in range(4))
+    points = np.zeros(shape, dtype=int)
+    for idx in np.ndindex(*shape):
+        y = u.values[idx].astype(float)
+        fit, fit_speed = nonlinearity(f, y), nonlinearity(f, y * f)
+        res[idx] = fit.origin_residual, fit.affine_residual
+        speed[idx] = fit_speed.origin_residual, fit_speed.affine_residual
+        slope[idx] = fit.origin_slope, fit.affine_slope
+        icpt[idx] = 0.0 if np.isfinite(fit.origin_slope) else np.nan, fit.affine_intercept
+        points[idx] = fit.n
+    fdims = others + ["fit"]
+    what = f"u_mean against {dim}"
+    out = cube.assign_coords(fit=("fit", list(NONLINEARITY_FITS), {
+        "long_name": "fitted model: origin (u = b f) or affine (u = a + b f)"}))
+    out["nonlinearity"] = (fdims, res, {"units": "1", "long_name": f"relative residual of a linear fit of {what}"})
+    out["nonlinearity_speed"] = (fdims, speed, {
+        "units": "1", "long_name": f"relative residual of a linear fit of u_mean U (m/s) against {dim}"})
+    per = "Hz" if cube[dim].attrs.get("scene_key") == "time.frequency" else dim
+    out["nonlinearity_slope"] = (fdims, slope, {"units": f"1/{per}",
+                                                "long_name": f"slope of the fit of {what}"})
+    out["nonlinearity_intercept"] = (fdims, icpt, {"units": "1", "long_name": f"intercept of the fit of {what}"})
+    out["nonlinearity_points"] = (others, points, {"long_name": "ok jobs in the fit"})
+    out.attrs["nonlinearity_dim"] = dim
+    return out

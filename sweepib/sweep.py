@@ -749,7 +749,12 @@ def gather(sweep: Sweep | str | os.PathLike | dict, *, preset: str | None = None
     jobs), plus ``status``, ``reason``, ``job`` (the digest: the job file is
     ``<results>/<name>/jobs/<job>.nc``), ``wall_time``, ``setup_time``,
     ``job_time``. Jobs not run yet are NaN with status ``missing``,
-    excluded points ``excluded``.
+    excluded points ``excluded``. The per-run signatures
+    (:data:`sweepib.diagnostics.SUMMARY_VARIABLES`: ``u_peak``,
+    ``backflow_fraction`` ... per pulse, ``wave_speed``, ``bidirectional``,
+    ``peak_to_wave`` ...) are always there (NaN where not measured); a
+    ``time.frequency`` axis adds ``nonlinearity`` of u_mean(f)
+    (:func:`sweepib.io.add_nonlinearity`).
     """
     from . import io
 
@@ -775,6 +780,9 @@ def gather(sweep: Sweep | str | os.PathLike | dict, *, preset: str | None = None
         "jobs_folder": str(layout.jobs), "n_jobs": len(jobs),
     }
     cube = io.build_cube(dims, extra, cells, attrs)
+    for axis in sweep.axes:   # frequency sweeps: how far u_mean(f) is from linear
+        if axis.keys and axis.keys[0] == "time.frequency":
+            cube = io.add_nonlinearity(cube, axis.name)
     io.write(cube, layout.cube)
     counts = {}
     for s in cube.status.values.ravel():

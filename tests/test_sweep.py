@@ -306,6 +306,75 @@ def test_backend_options_are_checked(tmp_path):
 
 
 # ---------------------------------------------------------------------------
+# The paper's signatures in the cube
+# ---------------------------------------------------------------------------
+
+PER_PULSE = ("u_pulse", "u_peak", "u_min", "backflow_fraction", "backflow_volume",
+             "contraction_pulse", "u_centre_peak")
+PER_RUN = ("u_mean", "wave_speed", "wave_speed_inflow", "wave_speed_outflow", "wave_origin",
+           "bidirectional", "peak_to_wave")
+
+
+def test_cube_carries_the_signatures_on_the_sweep_dims(tmp_path):
+    """One job with a complete period (measured) and one shorter (NaN, same dims)."""
+    sw = tiny_sweep(name="sig", mechanisms=("peristalsis",), wo=(1,),
+                    zip=[{"time.periods": [1.0, 0.05]}])
+    ds = io.read(run_sweep(sw, results=tmp_path, progress=False).cube)
+    assert (ds.status == "ok").all()
+    for name in PER_PULSE:
+        assert ds[name].dims == ("mechanism", "wo", "periods", "pulse"), name
+        full, short = ds[name].isel(mechanism=0, wo=0)
+        assert np.isfinite(full.values[0]) and np.isnan(short.values).all(), name
+    for name in PER_RUN:
+        assert ds[name].dims == ("mechanism", "wo", "periods"), name
+    full = ds.isel(mechanism=0, wo=0, periods=0)
+    assert float(full.u_min[0]) <= float(full.u_pulse[0]) <= float(full.u_peak[0])
+    assert 0 <= float(full.backflow_fraction[0]) <= 1
+    # the prescribed wave: one front from the inflow end toward the outflow end
+    assert float(full.wave_speed) > 0 and float(full.wave_speed_outflow) > 0
+    assert int(full.bidirectional) == 0 and float(full.peak_to_wave) > 0
+    assert np.isnan(ds.wave_speed.isel(mechanism=0, wo=0, periods=1))
+    assert ds.u_peak.attrs["long_name"] and ds.wave_speed.attrs["units"] == "m/s"
+
+
+def test_frequency_sweeps_gather_the_nonlinearity_of_u_mean(tmp_path):
+    sw = tiny_sweep(name="fq", wo=(1,), grid={"time.frequency": [0.5, 1.0, 2.0]})
+    sw["set"]["fluid.wo"] = 1
+    ds = io.read(run_sweep(sw, results=tmp_path, progress=False).cube)
+    assert ds.attrs["nonlinearity_dim"] == "frequency"
+    assert list(ds.fit.values) == ["origin", "affine"]
+    for name in ("nonlinearity", "nonlinearity_speed", "nonlinearity_slope", "nonlinearity_intercept"):
+        assert ds[name].dims == ("mechanism", "fit"), name
+        assert np.isfinite(ds[name].values).all(), name
+    assert (ds.nonlinearity_points == 3).all()
+    assert "nonlinearity" not in io.read(run_sweep(tiny_sweep(), results=tmp_path, progress=False).cube)
+
+
+def test_nonlinearity_of_known_curves():
+    """u = 2 f is linear through the origin, u = 1 + f only affinely; a diverged
+    job is left out; u = 3 is constant u/U, so the speed u U is linear in f."""
+    import xarray as xr
+
+    f = np.array([0.5, 1.0, 1.5, 2.0])
+    u = np.array([2 * f, 1 + f, np.full(4, 3.0)])
+    status = np.full(u.shape, "ok", dtype=object)
+    u[0, 2], status[0, 2] = 99.0, "diverged"
+    cube = xr.Dataset({"u_mean": (("conduction", "frequency"), u),
+                       "status": (("conduction", "frequency"), status.astype(str))},
+                      coords={"conduction": ["a", "b", "c"],
+                              "frequency": ("frequency", f, {"scene_key": "time.frequency"})})
+    out = io.add_nonlinearity(cube)
+    r = out.nonlinearity
+    assert float(r.sel(conduction="a", fit="origin")) < 1e-12 and float(r.sel(conduction="b", fit="affine")) < 1e-12
+    assert float(r.sel(conduction="b", fit="origin")) > 0.05
+    assert float(out.nonlinearity_slope.sel(conduction="a", fit="origin")) == pytest.approx(2.0)
+    assert float(out.nonlinearity_intercept.sel(conduction="b", fit="affine")) == pytest.approx(1.0)
+    assert list(out.nonlinearity_points.values) == [3, 4, 4]
+    assert float(out.nonlinearity_speed.sel(conduction="c", fit="origin")) < 1e-12
+    assert out.nonlinearity_slope.attrs["units"] == "1/Hz"
+
+
+# ---------------------------------------------------------------------------
 # docs/analysis.md
 # ---------------------------------------------------------------------------
 
@@ -318,7 +387,7 @@ def test_analysis_doc_code_runs_on_tiny_cubes(cube, tmp_path, monkeypatch):
     freq = wo.rename(mechanism="conduction", wo="frequency").assign_coords(
         conduction=["coupled", "constant"], frequency=[0.5, 1.0])
     freq.attrs["sweep_name"] = "freq"
-    io.write(freq, tmp_path / "results" / "freq.nc")
+    io.write(io.add_nonlinearity(freq), tmp_path / "results" / "freq.nc")
     monkeypatch.chdir(tmp_path)
     monkeypatch.setenv("MPLBACKEND", "Agg")
     text = (ROOT / "docs" / "analysis.md").read_text()
