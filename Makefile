@@ -11,7 +11,7 @@ JOBS   ?= 2
 BACKEND ?= loky
 SCHEDULER ?=
 
-.PHONY: all run test sweep-wo sweep-freq bench bench-stability clean-venv
+.PHONY: all run test sweep-wo sweep-freq report bench bench-stability clean-venv
 
 all: run
 
@@ -36,6 +36,11 @@ test: $(STAMP)
 sweep-wo sweep-freq: $(STAMP)
 	$(BIN)/sweepib sweep sweeps/$(@:sweep-%=%).yaml --preset $(PRESET) --jobs $(JOBS) --backend $(BACKEND) $(if $(SCHEDULER),--scheduler $(SCHEDULER))
 	$(BIN)/sweepib plot results/$(@:sweep-%=%).nc
+
+## the whole study as one page: runs what is missing of both sweeps (+ one snapshot run per
+## mechanism), then results/report/index.html and report.md. PRESET=quick|standard|paper
+report: $(STAMP)
+	$(BIN)/sweepib report --preset $(PRESET) --jobs $(JOBS) --backend $(BACKEND) $(if $(SCHEDULER),--scheduler $(SCHEDULER))
 
 ## benchmarks (tables in docs/, data in results/bench/)
 bench: bench-stability
