@@ -68,24 +68,3 @@ class MuscleForce:
 
 
 FORCES = {cls.name: cls for cls in (TargetForce, SpringForce, BeamForce, MuscleForce)}
-
-
-def max_stiffness(forces, h: float) -> float:
-    """Largest point stiffness, N/m^3, the fluid grid can feel.
-
-    Springs and beams are converted to the stiffness of their stiffest mode
-    that the delta kernel resolves, wavelength 4 h (q = pi / (2 h)):
-    k q^2 and k q^4. Shorter (zig-zag) modes spread to almost nothing and do
-    not limit the step: at 96^2 a beam 10x stiffer than that mode's
-    tether-equivalent left the measured stable dt unchanged (docs/stability.md).
-    """
-    q = 0.5 * np.pi / h
-    k = 0.0
-    for f in forces:
-        if isinstance(f, TargetForce) and f.k.size:
-            k = max(k, float(f.k.max()))
-        elif isinstance(f, SpringForce):
-            k = max(k, f.k * q ** 2)
-        elif isinstance(f, BeamForce):
-            k = max(k, f.k * q ** 4)
-    return k

@@ -4,11 +4,11 @@ from __future__ import annotations
 import numpy as np
 
 from .fluid import FluidSolver
-from .forces import BeamForce, SpringForce, TargetForce, max_stiffness
+from .forces import BeamForce, SpringForce, TargetForce
 from .grid import Grid
 from .kernels.delta import interpolate, spread
 from .mechanisms import get_mechanism
-from .stability import choose_dt
+from .stability import choose_dt, effective_stiffness
 from .structure import racetrack
 
 
@@ -40,8 +40,9 @@ class Model:
             self.forces.append(BeamForce(st.beams, st.beam_C0, sp.k_beam, st.ds))
         self.mechanism = get_mechanism(scene.mechanism.name)(scene, st)
         self.forces += self.mechanism.forces
-        self.k_max = max(max_stiffness(self.forces, self.grid.h), getattr(self.mechanism, "k_max", 0.0))
-        self.dt, self.steps_per_sample = choose_dt(scene, self.k_max)
+        self.k_eff = effective_stiffness(self.forces, self.grid.h, st.ds,
+                                         getattr(self.mechanism, "k_muscle", 0.0))
+        self.dt, self.steps_per_sample = choose_dt(scene, self.k_eff)
         self.t = 0.0
         self.step_count = 0
         n = st.n

@@ -233,7 +233,7 @@ class Simulation:
             max_tether_drift=float(np.max(s.get("tether", [0.0]))),
             tether_ok=int(float(np.max(s.get("tether", [0.0]))) <= self.scene.monitor.tether_ok),
             fft_forward=m.fluid.fft_count[0], fft_inverse=m.fluid.fft_count[1],
-            k_max=m.k_max,
+            k_eff=m.k_eff,
             early_stop_tolerance=self.scene.time.early_stop if self.scene.time.early_stop else np.nan,
             early_stopped=int("early_stop_period" in rec.attrs),
         )

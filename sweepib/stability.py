@@ -7,34 +7,70 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .forces import BeamForce, SpringForce, TargetForce
 from .kernels.fluid import max_speed
 
-# Stable-dt law dt_max = C_INERTIAL * sqrt(rho h / k): the explicit limit
-# of a tethered point of stiffness k (N/m^3) carrying the fluid mass of about
-# one cell. C_INERTIAL was measured by bisection on dt (peristalsis, 64^2 and
-# 128^2, Wo = 1 and 16: limits 1.66e-4 s and 1.20e-4 s, C = 3.34-3.42; the
-# limit did not move with viscosity). The full map is in docs/stability.md.
-C_INERTIAL = 3.4
+# Stable-dt law, measured by benchmarks/stability.py (map, fit and checks in
+# docs/stability.md; rerun with `make bench-stability`):
+#
+#     dt_max = C_INERTIAL * sqrt(rho * h / k_eff)
+#     k_eff  = max(k_tether + A_MUSCLE k_muscle, A_SPRING k_spring / h^2,
+#                  A_BEAM k_beam / h^4 * sqrt(h / (2 ds)))
+#
+# The explicit limit of a point of stiffness k (N/m^3) carrying the fluid
+# mass of about one cell. It does not depend on viscosity (Wo 0.3-16),
+# contraction (up to 0.95) or the phase of the beat. Springs and beams bind
+# only through modes the delta kernel resolves, so their effective point
+# stiffness scales with h, not ds (the zig-zag values 4 k / ds^2, 16 k / ds^4
+# overstate it 20-80x). Muscles
+# below ~1000x their calibrated k_muscle never set the limit; far stiffer ones
+# snap the walls shut within a few ms and the flow they make (CFL), not a
+# stiffness law, sets it; A_MUSCLE bounds those measurements from the safe side.
+C_INERTIAL = 3.25
+A_SPRING = 0.185
+A_BEAM = 2.0      # at ds = h / 2
+A_MUSCLE = 0.45   # an envelope, not a fit: see docs/stability.md
 
 
 def stable_dt(rho: float, h: float, k: float) -> float:
-    """Largest stable step, s, for the stiffest point (k in N/m^3) on spacing h (m)."""
+    """Largest stable step, s, for an effective point stiffness k (N/m^3) on
+    spacing h (m); see :func:`effective_stiffness` for k."""
     if k <= 0:
         return math.inf
     return C_INERTIAL * math.sqrt(rho * h / k)
 
 
-def choose_dt(scene, k_max: float) -> tuple[float, int]:
+def effective_stiffness(forces, h: float, ds: float, k_muscle: float = 0.0) -> float:
+    """Effective point stiffness k_eff, N/m^3, of a model's force list.
+
+    The stiffest tether (rigid walls, pericardium, moving targets) plus
+    ``A_MUSCLE`` times the muscles' k_muscle (the two add), wall springs
+    ``A_SPRING k / h^2`` and beams ``A_BEAM k / h^4 sqrt(h / 2 ds)``: the
+    measured weights of the modes the delta kernel resolves. The largest wins.
+    """
+    k_tether, k = 0.0, 0.0
+    for f in forces:
+        if isinstance(f, TargetForce) and f.k.size:
+            k_tether = max(k_tether, float(f.k.max()))
+        elif isinstance(f, SpringForce):
+            k = max(k, A_SPRING * f.k / h ** 2)
+        elif isinstance(f, BeamForce):
+            k = max(k, A_BEAM * f.k / h ** 4 * math.sqrt(h / (2 * ds)))
+    return max(k, k_tether + A_MUSCLE * k_muscle)
+
+
+def choose_dt(scene, k_eff: float) -> tuple[float, int]:
     """Time step and steps per output sample.
 
     The step divides the output interval exactly. With ``time.dt: auto`` it
-    is ``time.dt_safety`` times :func:`stable_dt`, capped so that a flow of
-    10 U stays below CFL 0.5.
+    is ``time.dt_safety`` times :func:`stable_dt` of
+    :func:`effective_stiffness`, capped so that a flow of 10 U stays below
+    CFL 0.5.
     """
     sample = scene.period / scene.outputs.samples_per_period
     if scene.time.dt == "auto":
         h = scene.grid.h
-        dt_max = scene.time.dt_safety * stable_dt(scene.fluid.rho, h, k_max)
+        dt_max = scene.time.dt_safety * stable_dt(scene.fluid.rho, h, k_eff)
         dt_max = min(dt_max, 0.05 * h / scene.U)
     else:
         dt_max = float(scene.time.dt)

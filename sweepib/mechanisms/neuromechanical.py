@@ -103,8 +103,7 @@ class Neuromechanical(Mechanism):
         rest = (1 - scene.structure.contraction) * scene.structure.diameter
         self.muscle = MuscleForce(self.pairs, np.full(len(self.pairs), rest))
         self.forces = [self.muscle]
-        self.k_m = p.k_muscle
-        self.k_max = p.k_muscle
+        self.k_muscle = p.k_muscle  # read by the dt law
         self.ds = st.ds
 
     def update(self, t, X):
@@ -114,7 +113,7 @@ class Neuromechanical(Mechanism):
         v = self.cable.v_at(self.s_fhn, self._v)
         np.maximum(v, 0.0, out=self.muscle.k)
         self.muscle.k **= 4
-        self.muscle.k *= self.k_m
+        self.muscle.k *= self.k_muscle
 
     def coords(self):
         return {"fhn_s": (("fhn_node",), self.cable.x * self.ell,

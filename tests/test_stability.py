@@ -1,0 +1,127 @@
+"""The stable-dt law behind ``dt: auto`` and divergence as a recorded result.
+
+The law (``stability.stable_dt`` of ``stability.effective_stiffness``) is the
+measured limit (docs/stability.md, ``make bench-stability``). These tests pin
+it from both sides at 64^2 for the three stiffness branches (tethers, wall
+springs, wall beams): just below the law a run survives, well above it the
+monitor stops the run within a few steps and the partial output is written.
+"""
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import sweepib
+from sweepib import io
+from sweepib.model import Model
+from sweepib.scene import load_scene
+from sweepib.stability import choose_dt, effective_stiffness, stable_dt
+from sweepib.simulation import Simulation
+
+SCENES = Path(__file__).resolve().parents[1] / "sweeps" / "scenes"
+
+STEPS = 400        # planned horizon of the fast runs, in steps at the largest dt
+CAUGHT_WITHIN = 25  # steps; the benchmark measures <= 15 at 2x (tethers, springs, beams)
+
+# tether-, spring- and beam-dominated walls (k_eff from the first, second, third term)
+BRANCHES = {
+    "tether": {},
+    "spring": {"structure.k_spring": 0.056},
+    "beam": {"structure.k_beam": 1e-10},
+}
+
+
+def _scene(name="peristalsis", **kw):
+    base = {"grid.nx": 64, "grid.ny": 64, "solver.fft_planner": "FFTW_ESTIMATE", "outputs.boundary": False}
+    return load_scene(SCENES / f"{name}.yaml", **{**base, **kw})
+
+
+def _law(scene):
+    """The law's dt (before dt_safety) for a scene."""
+    model = Model(scene)
+    return stable_dt(scene.fluid.rho, scene.grid.h, model.k_eff)
+
+
+def _run(scene, dt, steps):
+    sc = _scene(**_overrides(scene), **{"time.dt": dt, "time.periods": steps * dt / scene.period})
+    return Simulation(sc).run()
+
+
+def _overrides(scene):
+    s = scene.structure
+    return {"structure.k_spring": s.k_spring, "structure.k_beam": s.k_beam}
+
+
+@pytest.mark.parametrize("branch", sorted(BRANCHES))
+def test_law_brackets_the_limit(branch):
+    """0.9 x law survives; 1.3 x law diverges (the law is within 30 % of the limit)."""
+    sc = _scene(**BRANCHES[branch])
+    law = _law(sc)
+    ok = _run(sc, 0.9 * law, STEPS)
+    assert ok.attrs["status"] == "ok", ok.attrs["reason"]
+    bad = _run(sc, 1.3 * law, STEPS)
+    assert bad.attrs["status"] == "diverged"
+    assert bad.attrs["steps"] < STEPS
+
+
+@pytest.mark.parametrize("branch", sorted(BRANCHES))
+def test_twice_the_stable_dt_is_caught_within_a_few_steps(branch, tmp_path):
+    sc = _scene(**BRANCHES[branch])
+    law = _law(sc)
+    horizon = STEPS * 2 * law / sc.period
+    bad = _scene(**BRANCHES[branch], **{"time.dt": 2 * law, "time.periods": horizon})
+    out = tmp_path / "bad.nc"
+    ds = sweepib.simulate(bad, output=out)
+    a = ds.attrs
+    assert a["status"] == "diverged"
+    assert a["reason"] and a["fail_where"] and np.isfinite(a["fail_time"])
+    assert a["steps"] <= CAUGHT_WITHIN
+    back = io.read(out)
+    assert back.attrs["status"] == "diverged" and back.sizes["time"] >= 1
+    assert np.isfinite(back.u_section.values).all()
+
+    # dt: auto over the same physical horizon (more steps) stays ok
+    auto = Simulation(_scene(**BRANCHES[branch], **{"time.periods": horizon})).run()
+    assert auto.attrs["status"] == "ok", auto.attrs["reason"]
+    assert auto.attrs["steps"] > STEPS
+    assert auto.attrs["dt"] <= 0.6 * law * (1 + 1e-12)
+
+
+@pytest.mark.parametrize("kw", [
+    {},
+    {"grid.nx": 96, "grid.ny": 96, "time.frequency": 2.2},
+    {"time.frequency": 0.3, "outputs.samples_per_period": 7},
+    {"structure.k_target": 3.24e8},
+    {"structure.k_spring": 0.056},
+    {"time.dt": 1.234e-4},
+    {"time.dt": 0.2, "outputs.samples_per_period": 3},
+])
+def test_choose_dt_divides_the_output_interval_exactly(kw):
+    sc = _scene(**kw)
+    model = Model(sc)
+    dt, n = choose_dt(sc, model.k_eff)
+    sample = sc.period / sc.outputs.samples_per_period
+    assert n >= 1 and isinstance(n, int)
+    assert n * dt == pytest.approx(sample, rel=1e-14)
+    cap = float(sc.time.dt) if sc.time.dt != "auto" else sc.time.dt_safety * _law(sc)
+    assert dt <= cap * (1 + 1e-12)
+    assert dt > cap * (1 - 1 / n) * (1 - 1e-12) or n == 1   # the largest such step
+
+
+def test_effective_stiffness_uses_resolved_modes_not_the_zigzag():
+    sc = _scene(**{"grid.nx": 256, "grid.ny": 256})
+    m = Model(sc)
+    # the default wall's zig-zag stiffness 16 k_beam / ds^4 exceeds k_target at 256^2 ...
+    assert 16 * sc.structure.k_beam / m.structure.ds ** 4 > sc.structure.k_target
+    # ... but its resolved modes do not, so the tethers set the step
+    assert m.k_eff == pytest.approx(sc.structure.k_target)
+    assert effective_stiffness(m.forces, sc.grid.h, m.structure.ds) == m.k_eff
+    assert stable_dt(1025.0, 1e-6, 0.0) == math.inf
+
+
+def test_effective_stiffness_adds_muscles_to_tethers():
+    from sweepib.stability import A_MUSCLE
+    sc = _scene("neuromechanical", **{"mechanism.k_muscle": 1e8})
+    k = Model(sc).k_eff
+    assert k == pytest.approx(sc.structure.k_target + A_MUSCLE * 1e8)
