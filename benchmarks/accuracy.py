@@ -43,8 +43,8 @@ def sweeps(ref: int, periods: float):
                "exclude": [{"time.scheme": "euler", "time.dt_safety": 0.15}]},
         "wo": {"name": "wo", "scenes": {"mechanism": {k: SCENES[k] for k in ("peristalsis", "neuromechanical")}},
                "set": common, "grid": {"fluid.wo": [0.3, 16.0]},
-               "zip": [{"grid.nx": [64, 96, 128, 192, 256], "grid.ny": [64, 96, 128, 192, 256]}]},
-        "skip": {"name": "skip", "scenes": {"mechanism": SCENES},
+               "zip": [{"grid.nx": [64, 96, 128, 256], "grid.ny": [64, 96, 128, 256]}]},
+        "skip": {"name": "skip", "scenes": {"mechanism": {k: SCENES[k] for k in ("peristalsis", "neuromechanical")}},
                  "set": {**common, "grid.nx": 128},
                  "grid": {"fluid.wo": [0.3, 1.0], "fluid.advection": [True, False]},
                  # full box, or cropped to 5e-4 x 3.125e-4 m at the same h
@@ -69,6 +69,9 @@ def analyse_grid(cube, periods, name):
     nxs = cube.nx.values
     for mech in cube.mechanism.values:
         c = cube.sel(mechanism=mech)
+        done = [k for k in range(len(nxs)) if str(c.status.isel(nx=k).values) == "ok"]
+        c = c.isel(nx=done)          # the reference is the finest finished grid
+        nxs = cube.nx.values[done]
         ref_u, ref_s = float(c.u_mean.isel(nx=-1)), c.u_section.isel(nx=-1).values[sel]
         h = 5e-4 / nxs
         errs = []
@@ -105,7 +108,8 @@ def main():
     for part in args.parts:
         if not args.analyse_only:
             run_sweep(specs[part], results=OUT, n_jobs=args.jobs)
-        from sweepib.sweep import gather
+        from sweepib.sweep import gather, rehash
+        rehash(specs[part], results=OUT)   # job files made before a scene key was added
         cubes[part] = io.read(gather(specs[part], results=OUT))
     report(cubes, args)
 

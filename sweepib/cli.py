@@ -76,6 +76,9 @@ def _cmd_gather(args) -> int:
         if last is not None and last != (sweep.preset or "none"):
             log.info("gathering preset %r (the last run's; --preset to choose)", last)
             sweep = load_sweep(args.sweep, preset=last)
+    if args.rehash:
+        from .sweep import rehash
+        log.info("rehash: %d job files moved to their current digest", rehash(sweep, results=args.results))
     print(gather(sweep, results=args.results))
     return 0
 
@@ -143,6 +146,8 @@ def build_parser() -> argparse.ArgumentParser:
     g = sub.add_parser("gather", help="(re)build results/<sweep>.nc from the finished jobs "
                                       "(default preset: the last run's)")
     sweep_args(g)
+    g.add_argument("--rehash", action="store_true",
+                   help="first move job files whose scene gained new keys to their current digest")
     g.set_defaults(func=_cmd_gather)
 
     pl = sub.add_parser("plot", help="plot a sweep cube or a run file as PNGs next to it")

@@ -574,6 +574,39 @@ def _reuse(layout: Layout, digest: str, allowed) -> bool:
     return False
 
 
+def rehash(sweep: Sweep | str | os.PathLike | dict, *, preset: str | None = None,
+           results: str | os.PathLike = "results") -> int:
+    """Rename job files whose stored scene now has another digest.
+
+    A digest hashes the fully resolved scene, so a new scene key (with its
+    default) changes every digest although the runs are the same. Each job
+    file keeps its scene; this rebuilds it with the current code and, when
+    it is one of the sweep's jobs under a new digest, moves the file there.
+    Returns the number of files moved.
+    """
+    from . import io
+    from .scene import scene_from_yaml
+
+    if not isinstance(sweep, Sweep):
+        sweep = load_sweep(sweep, preset)
+    wanted = {job.digest for job in expand(sweep)}
+    layout = Layout(Path(results).resolve(), sweep.name)
+    moved = 0
+    for path in sorted(layout.jobs.glob("*.nc")) if layout.jobs.exists() else []:
+        if path.stem in wanted:
+            continue
+        attrs = io.read_attrs(path)
+        if not attrs or "scene" not in attrs:
+            continue
+        digest = scene_from_yaml(attrs["scene"]).digest()
+        target = layout.job_file(digest)
+        if digest in wanted and not target.exists():
+            os.replace(path, target)
+            moved += 1
+            log.info("job file %s -> %s (scene keys changed, same scene)", path.name, target.name)
+    return moved
+
+
 def _write_plan(sweep: Sweep, jobs: list[Job], layout: Layout) -> None:
     layout.folder.mkdir(parents=True, exist_ok=True)
     (layout.folder / "sweep.yaml").write_text(sweep.text)

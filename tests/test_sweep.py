@@ -396,3 +396,17 @@ def test_analysis_doc_code_runs_on_tiny_cubes(cube, tmp_path, monkeypatch):
     namespace = {}
     for code in blocks:
         exec(compile(code, "docs/analysis.md", "exec"), namespace)
+
+
+def test_rehash_moves_job_files_to_their_current_digest(tmp_path):
+    from sweepib.sweep import rehash
+    sw = {"name": "rh", "scene": str(SCENES / "peristalsis.yaml"),
+          "set": {"grid.nx": 64, "grid.ny": 64, "time.periods": 0.02, "solver.fft_planner": "FFTW_ESTIMATE"}}
+    run_sweep(sw, results=tmp_path, n_jobs=1, progress=False, gather_cube=False)
+    job, = expand(sw)
+    f = Layout(tmp_path.resolve(), "rh").job_file(job.digest)
+    stale = f.with_name("0123456789abcdef.nc")     # as if an older scene schema had hashed it
+    f.rename(stale)
+    assert rehash(sw, results=tmp_path) == 1
+    assert f.exists() and not stale.exists()
+    assert rehash(sw, results=tmp_path) == 0
