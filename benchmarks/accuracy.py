@@ -172,7 +172,10 @@ def report(cubes, args):
                                  f"{float(x.wall_time):.0f} | {u:.4f} | {_fmt(abs(u - float(ref.u_mean)) / abs(float(ref.u_mean)))} | "
                                  f"{_fmt(rel_l2(x.u_section.values[sel], ref.u_section.values[sel]))} | {x.status.values} |")
         lines.append("")
-    (ROOT / "docs" / "accuracy.md").write_text("\n".join(lines) + "\n")
+    page = ROOT / "docs" / "accuracy.md"
+    marker = "<!-- accuracy-tables:end -->"   # hand-written findings below it are kept
+    old = page.read_text() if page.exists() else ""
+    page.write_text("\n".join(lines) + "\n" + marker + (old.split(marker, 1)[1] if marker in old else "\n"))
     if "skip" in cubes:
         skips(cubes["skip"], args)
     for p, c in cubes.items():

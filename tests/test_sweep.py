@@ -130,7 +130,8 @@ def test_presets_are_commented_yaml_data():
         assert text.lstrip().startswith("#")   # each preset says what it costs and why
         job, = expand({"scene": str(SCENES / "peristalsis.yaml"), "preset": name})
         assert job.scene.grid.nx == over["grid.nx"] and job.scene.time.periods == over["time.periods"]
-    assert expand({"scene": str(SCENES / "peristalsis.yaml"), "preset": "paper"})[0].scene.time.dt == 3.05e-5
+    paper = load_preset("paper")
+    assert expand({"scene": str(SCENES / "peristalsis.yaml"), "preset": "paper"})[0].scene.time.dt == paper["time.dt"]
 
 
 def test_readme_sweep_example_is_valid(monkeypatch):
