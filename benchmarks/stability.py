@@ -400,7 +400,7 @@ def fit(T: dict, rho: float) -> dict:
     kt, ks, kb, km = T["k_target"], T["k_spring"], T["k_beam"], T["k_muscle"]
     r_ds = T["ds"] / 0.5   # ds / (h / 2)
     out = {}
-    C0, As0, Ab0, Am0 = stability.C_INERTIAL, stability.A_SPRING, stability.A_BEAM, stability.A_MUSCLE
+    As0, Ab0, Am0 = stability.A_SPRING, stability.A_BEAM, stability.A_MUSCLE
 
     def branches(As, Ab, Am):
         terms = np.vstack([kt + Am * km, As * ks / h ** 2, Ab * kb / h ** 4 / np.sqrt(r_ds)])

@@ -35,7 +35,7 @@ sys.path.insert(0, str(ROOT))
 
 import sweepib  # noqa: E402
 from sweepib.kernels import fluid as kf  # noqa: E402
-from sweepib.kernels.delta import interpolate, spread  # noqa: E402
+from sweepib.kernels.delta import spread  # noqa: E402
 from sweepib.model import Model  # noqa: E402
 
 

@@ -4,7 +4,6 @@ criteria. It does no physics (that is the Model's) and writes no files
 from __future__ import annotations
 
 import logging
-import math
 import os
 import pickle
 import tempfile
@@ -215,7 +214,7 @@ class Simulation:
         rec.summary.update(summarize(self.scene, t, u, g, np.asarray(s.get("u_centre", []))))
         rec.variables.update(SUMMARY_VARIABLES)
         pm = rec.summary["u_pulse"]
-        full = len(pm)
+        drift = float(np.max(s.get("tether", [0.0])))
         rec.summary.update(m.mechanism.summary())
         rec.attrs.update(
             status=status,
@@ -226,12 +225,12 @@ class Simulation:
             steps_per_sample=self.every_sample,
             wall_time=wall, setup_time=self.setup_time,
             steps_per_second=m.step_count / wall if wall > 0 else np.nan,
-            complete_periods=full,
+            complete_periods=len(pm),
             u_mean_definition=("mean of per-period means over complete periods" if len(pm)
                                else "mean over the (partial) record: fewer than one period"),
             min_gap=float(g.min()) if g.size else np.nan,
-            max_tether_drift=float(np.max(s.get("tether", [0.0]))),
-            tether_ok=int(float(np.max(s.get("tether", [0.0]))) <= self.scene.monitor.tether_ok),
+            max_tether_drift=drift,
+            tether_ok=int(drift <= self.scene.monitor.tether_ok),
             fft_forward=m.fluid.fft_count[0], fft_inverse=m.fluid.fft_count[1],
             k_eff=m.k_eff,
             early_stop_tolerance=self.scene.time.early_stop if self.scene.time.early_stop else np.nan,

@@ -25,11 +25,8 @@ def get_mechanism(name: str):
 
 
 def _load_builtin():
-    from . import passive, peristalsis, impedance  # noqa: F401  (registration side effect)
-    try:
-        from . import neuromechanical  # noqa: F401
-    except ImportError:
-        pass
+    # importing a mechanism module registers it
+    from . import impedance, neuromechanical, passive, peristalsis  # noqa: F401
 
 
 _load_builtin()
