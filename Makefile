@@ -11,7 +11,7 @@ JOBS   ?= 2
 BACKEND ?= loky
 SCHEDULER ?=
 
-.PHONY: all run test sweep-wo sweep-freq report bench bench-stability clean-venv
+.PHONY: all run test sweep-wo sweep-freq report bench bench-stability bench-step bench-accuracy calibrate clean-venv
 
 all: run
 
@@ -43,11 +43,23 @@ report: $(STAMP)
 	$(BIN)/sweepib report --preset $(PRESET) --jobs $(JOBS) --backend $(BACKEND) $(if $(SCHEDULER),--scheduler $(SCHEDULER))
 
 ## benchmarks (tables in docs/, data in results/bench/)
-bench: bench-stability
+bench: bench-stability bench-step bench-accuracy
 
 ## largest stable dt map, fitted law, dt: auto and divergence checks -> docs/stability.md
 bench-stability: $(STAMP)
 	$(BIN)/python benchmarks/stability.py
+
+## one step against the FFT floor and a NumPy step, 128-600^2, 1 and 2 threads -> docs/performance.md
+bench-step: $(STAMP)
+	$(BIN)/python benchmarks/step_cost.py
+
+## run time against error: grid/dt ladders, Wo extremes, skips -> docs/accuracy.md, docs/skips.md (resumable)
+bench-accuracy: $(STAMP)
+	$(BIN)/python benchmarks/accuracy.py
+
+## neuromechanical muscle calibration at Wo = 1, 1 Hz -> docs/calibration.md
+calibrate: $(STAMP)
+	$(BIN)/python benchmarks/calibrate_neuromechanical.py --nx 128 --periods 2 3e3 4e3 5e3
 
 clean-venv:
 	rm -rf $(VENV)
