@@ -67,28 +67,28 @@ class Structure:
         return out
 
 
-def _arc(center, radius, theta0, theta1, n, endpoint=False):
-    th = np.linspace(theta0, theta1, n, endpoint=endpoint)
+def _arc(center, radius, theta0, theta1, n):
+    """n points from theta0 (included) toward theta1 (excluded)."""
+    th = theta0 + (theta1 - theta0) * np.arange(n) / n
     return np.column_stack([center[0] + radius * np.cos(th), center[1] + radius * np.sin(th)])
 
 
 def _wall(radius, length, x_heart, ds):
     """One closed wall, counterclockwise, starting with the heart stations.
 
-    Returns (points (n, 2), number of heart stations)."""
+    Each following piece includes its first point and leaves out its last
+    (the next piece's first), so consecutive points are never more than
+    about ds apart, across the junctions too. Returns (points (n, 2),
+    number of heart stations)."""
     half = 0.5 * length
     heart = np.column_stack([x_heart, np.full_like(x_heart, -radius)])
-    # The rest of the loop (right bend, top tube, left bend) excluding the
-    # two heart end points, split into pieces sized to their lengths.
-    arc_len = np.pi * radius
-    pieces = []
-    n_arc = max(int(round(arc_len / ds)), 2)
+    n_arc = max(int(round(np.pi * radius / ds)), 2)
     n_top = max(int(round(length / ds)), 2)
-    pieces.append(_arc((half, 0.0), radius, -0.5 * np.pi, 0.5 * np.pi, n_arc + 1)[1:])
-    xt = np.linspace(half, -half, n_top + 1)[1:]
-    pieces.append(np.column_stack([xt, np.full_like(xt, radius)]))
-    pieces.append(_arc((-half, 0.0), radius, 0.5 * np.pi, 1.5 * np.pi, n_arc + 1)[1:-1])
-    return np.vstack([heart] + pieces), len(x_heart)
+    right = _arc((half, 0.0), radius, -0.5 * np.pi, 0.5 * np.pi, n_arc)[1:]  # heart end is its start
+    xt = np.linspace(half, -half, n_top + 1)[:-1]
+    top = np.column_stack([xt, np.full_like(xt, radius)])
+    left = _arc((-half, 0.0), radius, 0.5 * np.pi, 1.5 * np.pi, n_arc)      # heart start is its end
+    return np.vstack([heart, right, top, left]), len(x_heart)
 
 
 def _chain(indices):
