@@ -1,6 +1,8 @@
-# Preset "quick": smoke-test resolution, seconds per run (64 x 64: 4.5 cells
-# across the tube, 2 periods). Error against the reference: see
-# docs/accuracy.md (large; this preset is for checking the pipeline).
+# Preset "quick": a pipeline check, not a result (64 x 64: 4.5 cells across
+# the tube, 2 periods; ~10-30 s per run on one core).
+# Measured u_mean error at Wo = 1 against the finest run of the grid ladder
+# (docs/accuracy.md): peristalsis -42 % (vs 384^2), neuromechanical -94 %
+# (vs 256^2: the pericardial gap is 3 cells), impedance |du| = 0.003 U.
 # A preset is a mapping of dotted scene keys, applied on top of the base
 # scene and under the sweep's own `set:` and grid values.
 grid.nx: 64

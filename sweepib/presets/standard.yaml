@@ -1,7 +1,13 @@
-# Preset "standard": the default resolution of `make sweep-wo` / `make sweep-freq`.
-# PROVISIONAL numbers: the performance study (issue 5) will replace them with
-# the cheapest setting whose u_mean error is <= 5 % across Wo 0.3-16, and
-# record that error and the cost here.
+# Preset "standard": the default of `make sweep-wo` / `make sweep-freq`
+# (128 x 128: 9 cells across the tube; 4 periods; ~2 min per run on one
+# core, `make sweep-wo` ~15 min on 2 cores).
+# Measured u_mean error at Wo = 1 against the finest run of the grid ladder
+# (docs/accuracy.md): peristalsis +29 % (vs 384^2), neuromechanical -39 %
+# (vs 256^2), impedance |du| = 0.005 U (its flow is ~0.001-0.007 U). This
+# does NOT meet a 5 % budget; no grid coarser than 384^2 does, because the
+# flow depends on resolving the 0.2 d gap at peak contraction (1.8 cells
+# here, 5.4 at 384^2). 192^2 halves the neuromechanical error (-8 %) at
+# about twice the cost. Time-step error at 128^2: < 0.03 %.
 grid.nx: 128
 grid.ny: 128
 time.periods: 4
