@@ -168,7 +168,7 @@ def report(cubes, args):
                 for ds_ in c.dt_safety.values:
                     x = c.sel(mechanism=mech, scheme=sch, dt_safety=ds_)
                     u = float(x.u_mean)
-                    lines.append(f"| {mech} | {sch} | {ds_:g} | {_fmt(float(x.run_dt) if 'run_dt' in x else np.nan)} | "
+                    lines.append(f"| {mech} | {sch} | {ds_:g} | {_fmt(float(x.dt))} | "
                                  f"{float(x.wall_time):.0f} | {u:.4f} | {_fmt(abs(u - float(ref.u_mean)) / abs(float(ref.u_mean)))} | "
                                  f"{_fmt(rel_l2(x.u_section.values[sel], ref.u_section.values[sel]))} | {x.status.values} |")
         lines.append("")
@@ -185,23 +185,24 @@ def report(cubes, args):
 def skips(c, args):
     lines = ["# Skip what a scene does not need", "",
              f"Command: `.venv/bin/python benchmarks/accuracy.py --parts skip --periods {args.periods:g}`. "
-             "128 x 128 cells of h = 3.9e-6 m, f = 1 Hz; speed-up and Δu_mean against the full 5e-4 m box "
-             "with advection, all run side by side in one sweep.", "",
-             "| optimisation | mechanism | Wo | wall (s) | speed-up | u_mean | Δu_mean (relative) | within 1 % |",
-             "|---|---|---|---|---|---|---|---|"]
+             "128 x 128 cells of h = 3.9e-6 m, f = 1 Hz; Δu_mean against the full 5e-4 m box with advection. "
+             "The speed-ups are step times measured side by side in one process (`make bench-step`, table "
+             "\"What a scene can skip\" in docs/performance.md): the wall times of these runs shared the "
+             "machine with other jobs and are not comparable.", "",
+             "| optimisation | mechanism | Wo | u_mean | Δu_mean (relative) | within 1 % |",
+             "|---|---|---|---|---|---|"]
     variants = {"cropped box (ly = 3.125e-4 m, 128 x 80)": dict(ny=80, advection=True),
                 "no advection": dict(ny=128, advection=False),
                 "both": dict(ny=80, advection=False)}
     for mech in c.mechanism.values:
         for wo in c.wo.values:
             base = c.sel(mechanism=mech, wo=wo, ny=128, advection=True)
-            w0, u0 = float(base.wall_time), float(base.u_mean)
+            u0 = float(base.u_mean)
             for label, sel in variants.items():
                 x = c.sel(mechanism=mech, wo=wo, **sel)
-                w, u = float(x.wall_time), float(x.u_mean)
+                u = float(x.u_mean)
                 d = abs(u - u0) / abs(u0)
-                lines.append(f"| {label} | {mech} | {wo:g} | {w:.0f} | {w0 / w:.2f}x | {u:.4f} | {d:.3g} | "
-                             f"{'yes' if d < 0.01 else 'no'} |")
+                lines.append(f"| {label} | {mech} | {wo:g} | {u:.4f} | {d:.3g} | {'yes' if d < 0.01 else 'no'} |")
     lines += ["", "Other skips are structural and always on: pressure, vorticity and tracers are computed only",
               "on snapshot steps and only when `outputs.fields` asks; springs and beams act only on the heart",
               "section plus `structure.elastic_margin` points, the rest of the walls only carries tethers;",

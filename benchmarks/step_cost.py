@@ -170,6 +170,22 @@ def allocations(model, steps=200):
     return peak, grown
 
 
+def skip_speedups(grids=(128, 256)):
+    """Step time of the full box against the skips, side by side (s)."""
+    out = []
+    for mech in ("peristalsis", "neuromechanical"):
+        for n in grids:
+            variants = {"full box": {}, "cropped box (ly = 0.625 lx)": {"grid.ny": int(0.625 * n), "grid.ly": 3.125e-4},
+                        "no advection": {"fluid.advection": False}}
+            times = {}
+            for label, over in variants.items():
+                sc = scene(mech, n, 1).replace(**over)
+                times[label] = best_time(Model(sc).step, min_time=1.0)
+            out.append(dict(mechanism=mech, grid=n, times=times))
+            print(mech, n, {k: f"{times['full box'] / v:.2f}x" for k, v in times.items()}, flush=True)
+    return out
+
+
 def startup(cold: bool):
     """Wall time of a fresh process that builds a model and takes one step."""
     code = ("import time; t=time.perf_counter(); import sweepib; from sweepib.model import Model; "
@@ -206,11 +222,12 @@ def main():
                 print(f"{mech:16s} {n:4d}^2 threads={th}: step {step * 1e3:.3f} ms, floor {floor * 1e3:.3f} ms, "
                       f"ratio {step / floor:.2f}" + (f", numpy/ours {row['numpy_step'] / step:.1f}"
                                                      if "numpy_step" in row else ""), flush=True)
+    skips = skip_speedups()
     cold, warm = startup(True), startup(False)
-    write(rows, cold, warm)
+    write(rows, cold, warm, skips)
 
 
-def write(rows, cold, warm):
+def write(rows, cold, warm, skips=()):
     import xarray as xr
 
     out = ROOT / "results" / "bench"
@@ -244,6 +261,15 @@ def write(rows, cold, warm):
             continue
         lines.append(f"| {r['mechanism']} | {r['grid']}² | " + " | ".join(f"{r['parts'][k] * 1e3:.3f}" for k in names)
                      + f" | {sum(r['parts'].values()) * 1e3:.3f} | {r['step'] * 1e3:.3f} |")
+    if skips:
+        labels = list(skips[0]["times"])
+        lines += ["", "## What a scene can skip: step time side by side", "",
+                  "| mechanism | grid | " + " | ".join(f"{k} (ms)" for k in labels) + " | speed-up: "
+                  + " | speed-up: ".join(labels[1:]) + " |", "|---|---|" + "---|" * (2 * len(labels) - 1)]
+        for r in skips:
+            t = r["times"]
+            lines.append(f"| {r['mechanism']} | {r['grid']}² | " + " | ".join(f"{t[k] * 1e3:.3f}" for k in labels)
+                         + " | " + " | ".join(f"{t[labels[0]] / t[k]:.2f}x" for k in labels[1:]) + " |")
     lines += ["", f"Start-up of a run (fresh process, import + build a 128² neuromechanical model + one step): "
               f"cold (empty numba cache and FFTW wisdom) {cold:.1f} s, warm {warm:.1f} s.", "",
               "`alloc per step` is the net growth of traced memory over 200 steps divided by 200 (tracemalloc "

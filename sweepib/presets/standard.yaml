@@ -8,6 +8,9 @@
 # flow depends on resolving the 0.2 d gap at peak contraction (1.8 cells
 # here, 5.4 at 384^2). 192^2 halves the neuromechanical error (-8 %) at
 # about twice the cost. Time-step error at 128^2: < 0.03 %.
+# Box cropped to 5e-4 x 3.125e-4 m around the loop (same h): 1.1-1.8x faster per
+# run at |du_mean| <= 1.5 % (docs/skips.md).
 grid.nx: 128
-grid.ny: 128
+grid.ny: 80
+grid.ly: 3.125e-4
 time.periods: 4
