@@ -80,7 +80,8 @@ def analyse_grid(cube, periods, name):
             e = abs(u - ref_u) / abs(ref_u)
             es = rel_l2(c.u_section.isel(nx=k).values[sel], ref_s)
             rows.append(dict(part=name, mechanism=str(mech), nx=int(n), wall=float(c.wall_time.isel(nx=k)),
-                             u_mean=u, err_mean=e, err_series=es, status=str(c.status.isel(nx=k).values)))
+                             u_mean=u, err_mean=e, err_abs=abs(u - ref_u), err_series=es,
+                             steps=int(c.steps.isel(nx=k)), status=str(c.status.isel(nx=k).values)))
             errs.append(e)
         errs = np.array(errs[:-1])
         ok = errs > 0
@@ -129,12 +130,14 @@ def report(cubes, args):
     if "grid" in cubes:
         rows = analyse_grid(cubes["grid"], args.periods, "grid")
         lines += ["## Grid ladder (Wo = 1, f = 1 Hz, dt auto)", "",
-                  "| mechanism | grid | cells across d | wall (s) | u_mean | error u_mean | error u(t), last period | status |",
-                  "|---|---|---|---|---|---|---|---|"]
+                  "| mechanism | grid | cells across d | steps | wall (s) | u_mean | error u_mean | abs. error (U) "
+                  "| error u(t), last period | status |",
+                  "|---|---|---|---|---|---|---|---|---|---|"]
         for r in rows:
             if r["nx"] > 0:
-                lines.append(f"| {r['mechanism']} | {r['nx']}² | {3.5e-5 / (5e-4 / r['nx']):.1f} | {r['wall']:.0f} | "
-                             f"{r['u_mean']:.4f} | {_fmt(r['err_mean'])} | {_fmt(r['err_series'])} | {r['status']} |")
+                lines.append(f"| {r['mechanism']} | {r['nx']}² | {3.5e-5 / (5e-4 / r['nx']):.1f} | {r['steps']} | "
+                             f"{r['wall']:.0f} | {r['u_mean']:.4f} | {_fmt(r['err_mean'])} | {r['err_abs']:.4f} | "
+                             f"{_fmt(r['err_series'])} | {r['status']} |")
         lines += ["", "| mechanism | observed order (u_mean, 3 finest) | Richardson u_mean | est. error of the reference |",
                   "|---|---|---|---|"]
         for r in rows:
@@ -222,10 +225,15 @@ def plot(rows, cubes):
         for r in rr:
             ax.annotate(f"{r['nx']}", (r["wall"], r["err_mean"]), fontsize=7, xytext=(3, 3),
                         textcoords="offset points")
+        for r in rr:   # the presets (quick 64^2, standard 128^2; both use the same h, cropped box)
+            if r["nx"] in (64, 128):
+                ax.plot(r["wall"], r["err_mean"], "s", ms=11, mfc="none", color="k")
+    ax.plot([], [], "s", ms=9, mfc="none", color="k", label="presets quick (64²), standard (128²)")
     ax.axhline(0.05, color="k", ls=":", lw=0.8)
     ax.set_xlabel("wall time per run (s)")
     ax.set_ylabel("relative error of u_mean")
-    ax.set_title("run time against error (Wo = 1; labels: grid)")
+    ax.set_title("run time against error (Wo = 1; labels: grid)\nwall times from a loaded 2-core machine; "
+                 "impedance's flow is ~0.001 U", fontsize=9)
     ax.legend()
     fig.tight_layout()
     fig.savefig(ROOT / "docs" / "accuracy.png", dpi=110)
