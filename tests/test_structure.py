@@ -87,3 +87,15 @@ def test_elastic_ellipse_relaxes_to_a_circle_of_the_same_area():
     change = abs(_area(X) - area0) / area0
     print(f"ellipse: final aspect {aspect[-1]:.4f}, area change {change:.2e}")
     assert change < 0.005   # measured 9e-4 at this resolution
+
+
+def test_tethered_only_points_carry_no_elastic_work():
+    sp = StructureSpec()
+    st = racetrack(sp, 3.9e-6, pericardium=True)
+    masks = st.forces_per_point()
+    elastic = masks["spring"] | masks["beam"]
+    # springs/beams cover the heart plus the margin, nothing else
+    n_h = len(st.s_heart)
+    assert elastic.sum() == 2 * (n_h + 2 * sp.elastic_margin)
+    assert masks["target"][~elastic].all()          # the rest is tethered only
+    assert not masks["target"][st.heart_bottom[1:-1]].any()
