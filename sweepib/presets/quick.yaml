@@ -1,4 +1,4 @@
-# Preset "quick": a pipeline check, not a result (64 x 64: 4.5 cells across
+# Preset "quick": a pipeline check, not a result (64 x 40, h = 7.8e-6 m: 4.5 cells across
 # the tube, 2 periods; ~10-30 s per run on one core).
 # Measured u_mean error at Wo = 1 against the finest run of the grid ladder
 # (384^2, docs/accuracy.md): peristalsis -42 %, neuromechanical -95 % (the
