@@ -5,8 +5,8 @@
 # pericardial gap is 3 cells), impedance |du| = 0.003 U (its flow is ~0.001 U).
 # A preset is a mapping of dotted scene keys, applied on top of the base
 # scene and under the sweep's own `set:` and grid values.
-# Box cropped to 5e-4 x 3.125e-4 m around the loop (same h): 1.1-1.8x faster per
-# run at |du_mean| <= 1.5 % (docs/skips.md).
+# Box cropped to 5e-4 x 3.125e-4 m around the loop (same h): 1.24-1.47x faster
+# per step (docs/performance.md) at |du_mean| <= 1.5 % (docs/skips.md).
 grid.nx: 64
 grid.ny: 40
 grid.ly: 3.125e-4

@@ -9,8 +9,8 @@
 # 384^2) and 384^2 itself is not converged for peristalsis. 256^2 gives
 # peristalsis +17 %, neuromechanical -12 % at about 10x the cost.
 # Time-step error at 128^2: < 0.03 %.
-# Box cropped to 5e-4 x 3.125e-4 m around the loop (same h): 1.1-1.8x faster per
-# run at |du_mean| <= 1.5 % (docs/skips.md).
+# Box cropped to 5e-4 x 3.125e-4 m around the loop (same h): 1.24-1.47x faster
+# per step (docs/performance.md) at |du_mean| <= 1.5 % (docs/skips.md).
 grid.nx: 128
 grid.ny: 80
 grid.ly: 3.125e-4
