@@ -79,6 +79,9 @@ def _cmd_gather(args) -> int:
     if args.rehash:
         from .sweep import rehash
         log.info("rehash: %d job files moved to their current digest", rehash(sweep, results=args.results))
+    if args.resummarize:
+        from .sweep import resummarize
+        log.info("resummarize: %d job files updated", resummarize(sweep, results=args.results))
     print(gather(sweep, results=args.results))
     return 0
 
@@ -148,6 +151,8 @@ def build_parser() -> argparse.ArgumentParser:
     sweep_args(g)
     g.add_argument("--rehash", action="store_true",
                    help="first move job files whose scene gained new keys to their current digest")
+    g.add_argument("--resummarize", action="store_true",
+                   help="recompute the per-run signatures from the stored series first")
     g.set_defaults(func=_cmd_gather)
 
     pl = sub.add_parser("plot", help="plot a sweep cube or a run file as PNGs next to it")

@@ -115,7 +115,9 @@ def summarize(scene, t_over_T, u, gap, u_centre):
     out["u_centre_peak"] = np.array([u_centre[sel].max() for sel in per_pulse])
     T, L = scene.period, scene.structure.length
     s = np.linspace(0.0, L, gap.shape[1])
-    fr = sig.kymograph_fronts(s, t_over_T * T, gap, period=T)
+    # a front must travel at least 0.15 L: the pacemaker's inflow side is 0.2 L
+    # long, while a 0.2 L prescribed bump rising in place spans 0.1 L each way
+    fr = sig.kymograph_fronts(s, t_over_T * T, gap, period=T, min_extent=0.15 * L)
     out.update(wave_speed=fr.wave_speed, wave_speed_inflow=fr.left_speed,
                wave_speed_outflow=fr.right_speed, wave_origin=fr.s_init / L,
                bidirectional=int(bool(fr.bidirectional)))

@@ -117,6 +117,16 @@ def write(ds: xr.Dataset, path: str | os.PathLike) -> Path:
     return path
 
 
+def replace_summary(ds: xr.Dataset, summary: dict) -> xr.Dataset:
+    """A copy of a run dataset with its summary variables set to new values
+    (same dims as stored)."""
+    out = ds.copy()
+    for name, value in summary.items():
+        if name in out.data_vars:
+            out[name] = (out[name].dims, np.asarray(value, dtype=out[name].dtype), out[name].attrs)
+    return out
+
+
 def read(path) -> xr.Dataset:
     """Open a run or cube file fully into memory (the file is closed)."""
     with xr.open_dataset(path, engine="netcdf4") as ds:

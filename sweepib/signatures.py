@@ -386,6 +386,7 @@ def kymograph_fronts(
     init_exclusion: float = 0.0,
     min_stations: int = 3,
     min_r2: float = 0.8,
+    min_extent: float = 0.0,
 ) -> WaveFronts:
     """Find contraction-wave fronts on a kymograph and fit their speeds.
 
@@ -441,6 +442,11 @@ def kymograph_fronts(
     min_r2 : float
         Minimum R² for a side to count as a front (``bidirectional``,
         ``wave_speed``).
+    min_extent : float, m
+        A side counts as a front only if its activated stations reach at
+        least this far from the initiation site; shorter "fronts" are a
+        contraction rising in place (e.g. a prescribed bump starting next to
+        the inflow end), not a wave leaving the site.
 
     Returns
     -------
@@ -498,6 +504,9 @@ def kymograph_fronts(
             speeds[b, side], r2s[b, side], counts[b, side] = _fit_side(
                 s[mask], front[b, mask], min_stations
             )
+            reach = np.abs(s[mask & np.isfinite(front[b])] - s0)
+            if not reach.size or reach.max() < min_extent:
+                speeds[b, side] = np.nan
 
     good = np.isfinite(speeds) & (r2s >= min_r2)
     beat_bi = good[:, 0] & good[:, 1] & (speeds[:, 0] < 0) & (speeds[:, 1] > 0)

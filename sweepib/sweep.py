@@ -607,6 +607,31 @@ def rehash(sweep: Sweep | str | os.PathLike | dict, *, preset: str | None = None
     return moved
 
 
+def resummarize(sweep: Sweep | str | os.PathLike | dict, *, preset: str | None = None,
+                results: str | os.PathLike = "results") -> int:
+    """Recompute the per-run signatures of finished job files from their
+    stored series (u_section, gap, u_centre) with the current diagnostics,
+    so a better diagnostic needs no new simulation. Returns files updated."""
+    from . import io
+    from .diagnostics import summarize
+
+    if not isinstance(sweep, Sweep):
+        sweep = load_sweep(sweep, preset)
+    layout = Layout(Path(results).resolve(), sweep.name)
+    n = 0
+    for job in expand(sweep):
+        path = layout.job_file(job.digest)
+        if job_status(path) != "ok":
+            continue
+        ds = io.read(path)
+        if not {"u_section", "gap", "u_centre"} <= set(ds.data_vars):
+            continue
+        new = summarize(job.scene, ds.time.values, ds.u_section.values, ds.gap.values, ds.u_centre.values)
+        io.write(io.replace_summary(ds, new), path)
+        n += 1
+    return n
+
+
 def _write_plan(sweep: Sweep, jobs: list[Job], layout: Layout) -> None:
     layout.folder.mkdir(parents=True, exist_ok=True)
     (layout.folder / "sweep.yaml").write_text(sweep.text)

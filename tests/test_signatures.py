@@ -288,3 +288,23 @@ def test_nonlinearity_ignores_nan_and_handles_degenerate_input():
     assert np.isnan(zero.origin_residual) and np.isnan(zero.affine_residual)
     one = nonlinearity(F[:1], u[:1])
     assert one.origin_residual == pytest.approx(0.0) and np.isnan(one.affine_residual)
+
+
+def test_contraction_rising_in_place_is_not_a_second_front():
+    # A bump of width 0.2 L rises in place at 0.1 L, then travels to the
+    # outflow end: one wave. Without min_extent the in-place rise looks like
+    # a short front toward the inflow end.
+    L, T = 2.5e-4, 1.0
+    s = np.linspace(0, L, 129)
+    t = np.linspace(0, 2 * T, 161)
+    gap = np.ones((t.size, s.size))
+    for k, tk in enumerate(t):
+        tau = tk % T
+        A = min(tau / 0.1, 1.0) if tau < 0.9 else max(0.0, (1.0 - tau) / 0.1)
+        sc = 0.1 * L + np.clip((tau - 0.1) / 0.8, 0, 1) * 0.8 * L
+        x = s - sc
+        g = np.where(np.abs(x) <= 0.1 * L, 0.5 * (1 + np.cos(np.pi * x / (0.1 * L))), 0.0)
+        gap[k] = 1 - 0.8 * A * g
+    fr = kymograph_fronts(s, t, gap, period=T, min_extent=0.15 * L)
+    assert not fr.bidirectional
+    assert fr.right_speed > 0 and np.isnan(fr.left_speed)

@@ -411,3 +411,19 @@ def test_rehash_moves_job_files_to_their_current_digest(tmp_path):
     assert rehash(sw, results=tmp_path) == 1
     assert f.exists() and not stale.exists()
     assert rehash(sw, results=tmp_path) == 0
+
+
+def test_resummarize_recomputes_signatures_from_stored_series(tmp_path):
+    from sweepib.sweep import resummarize
+    sw = {"name": "rs", "scene": str(SCENES / "peristalsis.yaml"),
+          "set": {"grid.nx": 64, "grid.ny": 64, "time.periods": 1, "outputs.boundary": False,
+                  "solver.fft_planner": "FFTW_ESTIMATE"}}
+    run_sweep(sw, results=tmp_path, n_jobs=1, progress=False, gather_cube=False)
+    job, = expand(sw)
+    path = Layout(tmp_path.resolve(), "rs").job_file(job.digest)
+    ds = io.read(path)
+    good = float(ds.u_peak[0])
+    io.write(io.replace_summary(ds, {"u_peak": [good + 100.0]}), path)   # a stale summary
+    assert float(io.read(path).u_peak[0]) == good + 100.0
+    assert resummarize(sw, results=tmp_path) == 1
+    assert float(io.read(path).u_peak[0]) == pytest.approx(good)
