@@ -28,7 +28,7 @@ from .kernels.fluid import max_speed
 # stiffness law, sets it; A_MUSCLE bounds those measurements from the safe side.
 C_INERTIAL = 3.25
 A_SPRING = 0.185
-A_BEAM = 2.0      # at ds = h / 2
+A_BEAM = 1.1      # at ds = h / 2; re-measured after the wall-junction fix (docs/stability.md, last section)
 A_MUSCLE = 0.45   # an envelope, not a fit: see docs/stability.md
 
 
