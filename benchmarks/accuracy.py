@@ -206,7 +206,9 @@ def skips(c, args):
                 u = float(x.u_mean)
                 d = abs(u - u0) / abs(u0)
                 lines.append(f"| {label} | {mech} | {wo:g} | {u:.4f} | {d:.3g} | {'yes' if d < 0.01 else 'no'} |")
-    lines += ["", "Other skips are structural and always on: pressure, vorticity and tracers are computed only",
+    lines += ["", "Early stop (fewer periods once per-period means agree) is measured in docs/accuracy.md",
+              "(Findings): safe for peristalsis at 1 %, not for the slowly settling mechanisms, so opt-in.",
+              "", "Other skips are structural and always on: pressure, vorticity and tracers are computed only",
               "on snapshot steps and only when `outputs.fields` asks; springs and beams act only on the heart",
               "section plus `structure.elastic_margin` points, the rest of the walls only carries tethers;",
               "no FHN cable, muscle springs or pericardium is built outside the neuromechanical mechanism",
