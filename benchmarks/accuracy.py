@@ -176,6 +176,11 @@ def report(cubes, args):
                                  f"{_fmt(rel_l2(x.u_section.values[sel], ref.u_section.values[sel]))} | {x.status.values} |")
         lines.append("")
     page = ROOT / "docs" / "accuracy.md"
+    if not {"grid", "dt", "wo"} <= set(cubes):   # a partial analysis must not drop the other tables
+        print("docs/accuracy.md left as it is: it needs the grid, dt and wo parts together")
+        if "skip" in cubes:
+            skips(cubes["skip"], args)
+        return
     marker = "<!-- accuracy-tables:end -->"   # hand-written findings below it are kept
     old = page.read_text() if page.exists() else ""
     page.write_text("\n".join(lines) + "\n" + marker + (old.split(marker, 1)[1] if marker in old else "\n"))
