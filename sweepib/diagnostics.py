@@ -60,10 +60,7 @@ class Probe:
         return float(np.abs(self._UC[:, 0]).max() / self.U)
 
     def tether(self) -> float:
-        st, X = self.model.structure, self.model.X
-        if not len(st.rigid):
-            return 0.0
-        return float(np.linalg.norm(X[st.rigid] - st.X0[st.rigid], axis=1).max() / self.d)
+        return self.model.structure.rigid_drift(self.model.X)[0] / self.d
 
 
 # name -> (dims, units, long_name) of what :func:`summarize` returns

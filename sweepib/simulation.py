@@ -171,8 +171,7 @@ class Simulation:
         state = dict(scene=self.scene.to_yaml(), step=m.step_count,
                      X=m.X, u=m.fluid.u, u_hat=m.fluid.u_hat, tracers=m.tracers,
                      fft_count=list(m.fluid.fft_count), mechanism=m.mechanism.state(),
-                     record=(self.record.series, self.record.snapshots),
-                     max_drift=self.monitor.max_drift)
+                     record=(self.record.series, self.record.snapshots))
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
@@ -201,7 +200,6 @@ class Simulation:
         m.t = m.step_count * m.dt
         m.mechanism.set_state(state["mechanism"])
         sim.record.series, sim.record.snapshots = state["record"]
-        sim.monitor.max_drift = state["max_drift"]
         sim.start_step = m.step_count
         return sim
 

@@ -96,13 +96,6 @@ class Monitor:
     def __init__(self, scene, model):
         self.spec, self.model = scene.monitor, model
         self.d = scene.structure.diameter
-        self.max_drift = 0.0
-
-    def drift(self) -> tuple[float, int]:
-        m = self.model
-        dev = np.linalg.norm(m.X[m.structure.rigid] - m.structure.X0[m.structure.rigid], axis=1)
-        i = int(np.argmax(dev)) if dev.size else 0
-        return (float(dev[i]) / self.d if dev.size else 0.0), int(m.structure.rigid[i]) if dev.size else -1
 
     def check(self) -> Failure | None:
         m, sp = self.model, self.spec
@@ -123,8 +116,8 @@ class Monitor:
             return Failure(f"boundary point moved {move[p] * dt / h:.3g} h in one step "
                            f"(limit {sp.move_max:g} h)", t,
                            f"point {p} at ({m.X[p, 0]:.4g}, {m.X[p, 1]:.4g}) m")
-        drift, q = self.drift()
-        self.max_drift = max(self.max_drift, drift)
+        dist, q = m.structure.rigid_drift(m.X)
+        drift = dist / self.d
         if drift > sp.tether_max:
             return Failure(f"rigid wall drifted {drift:.3g} d from its targets "
                            f"(limit {sp.tether_max:g} d)", t,

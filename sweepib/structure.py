@@ -56,6 +56,15 @@ class Structure:
     def n(self) -> int:
         return self.X0.shape[0]
 
+    def rigid_drift(self, X: np.ndarray) -> tuple[float, int]:
+        """Largest distance (m) of a rigid point of X from its rest position,
+        and that point's index (-1 if there are no rigid points)."""
+        if not len(self.rigid):
+            return 0.0, -1
+        dev = np.linalg.norm(X[self.rigid] - self.X0[self.rigid], axis=1)
+        i = int(np.argmax(dev))
+        return float(dev[i]), int(self.rigid[i])
+
     def forces_per_point(self) -> dict[str, np.ndarray]:
         """Boolean (n,) masks: which force models act on each point."""
         out = {}

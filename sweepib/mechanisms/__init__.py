@@ -17,7 +17,6 @@ def register(cls):
 
 def get_mechanism(name: str):
     from ..errors import SceneError
-    _load_builtin()
     try:
         return MECHANISMS[name]
     except KeyError:
