@@ -35,7 +35,6 @@ sys.path.insert(0, str(ROOT))
 
 import sweepib  # noqa: E402
 from sweepib.kernels import fluid as kf  # noqa: E402
-from sweepib.kernels.delta import spread  # noqa: E402
 from sweepib.model import Model  # noqa: E402
 
 
@@ -71,15 +70,19 @@ def breakdown(model):
     for _ in range(3):
         m.step()
     parts = {}
-    parts["interpolate (x2)"] = 2 * best_time(lambda: m.interpolate(m.X, fl.u, m.U))
+    st = m._at_half.at(m.X_half)
+    parts["stencil (x2)"] = 2 * best_time(lambda: st.at(m.X_half))
+    parts["interpolate (x2)"] = 2 * best_time(lambda: st.interpolate(fl.u, m.U))
     parts["forces + mechanism"] = best_time(lambda: m.compute_forces(m.X_half, m.t))
-    parts["spread (x2)"] = 2 * best_time(lambda: spread(m.X_half, m.F, m._w, g.x0, g.y0, g.h, fl._rhs))
+    parts["spread (x2)"] = 2 * best_time(lambda: st.spread(m.F, m._w, fl._rhs))
     parts["advection rhs (x2)"] = 2 * best_time(
         lambda: kf.advection_rhs(fl.u, fl.rho, g.h, fl.advection, fl._rhs))
     a = fl.rho / m.dt
-    A, B = fl._factors(a, 0.5 * fl.mu, a, 0.5 * fl.mu)
+    # in place on the transform's output, as in the step (repeated calls
+    # converge to a fixed point, so the timing sees normal numbers)
     parts["Fourier update (x2)"] = 2 * best_time(lambda: kf.spectral_update(
-        fl._rhs_hat, fl.u_hat, A, B, fl.gx, fl.gy, fl._inv_gg, fl._scale, fl._inv_in, False))
+        fl._rhs_hat_r, fl._u_hat_r, fl.lamx, fl.lamy, fl.gx, fl.gy,
+        a, 0.5 * fl.mu, a, 0.5 * fl.mu, fl._scale, False))
     fwd = best_time(fl._fwd.execute)
     inv = best_time(fl._inv.execute)
     parts["FFT forward (2 x 2 real)"] = 2 * fwd

@@ -206,6 +206,8 @@ class FHNCable:
         self.n_substeps_total = 0
         self.last_activation = np.full(self.n_nodes, np.nan)
         self.n_activations = np.zeros(self.n_nodes, dtype=np.int64)
+        self._count_before = np.zeros(self.n_nodes, dtype=np.int64)    # advance()'s scratch
+        self._new_activations = np.zeros(self.n_nodes, dtype=np.int64)
         self._beat_times = []   # per beat: (n_nodes,) first activation time
         self._beat_counts = []  # per beat: (n_nodes,) activations
 
@@ -260,7 +262,8 @@ class FHNCable:
         if not dt >= 0:
             raise ValueError(f"dt must be >= 0, got {dt}")
         t_end = self.t + dt
-        count_before = self.n_activations.copy()
+        count_before = self._count_before
+        count_before[:] = self.n_activations
         n_total = 0
         t = self.t
         while t < t_end:
@@ -279,7 +282,7 @@ class FHNCable:
         self.t = t_end
         self.n_substeps = n_total
         self.n_substeps_total += n_total
-        new = self.n_activations - count_before
+        new = np.subtract(self.n_activations, count_before, out=self._new_activations)
         if new.any():
             self._record_beats(np.flatnonzero(new), new)
 

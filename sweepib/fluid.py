@@ -92,42 +92,29 @@ class FluidSolver:
         self.f = pyfftw.zeros_aligned(real, dtype="float64")
         self._rhs = pyfftw.zeros_aligned(real, dtype="float64")
         self._rhs_hat = pyfftw.zeros_aligned(cplx, dtype="complex128")
-        self._inv_in = pyfftw.zeros_aligned(cplx, dtype="complex128")
         self.u_hat = np.zeros(cplx, dtype="complex128")  # FFT(u), unnormalised
+        self._rhs_hat_r = self._rhs_hat.view(np.float64)  # real views for the update kernel
+        self._u_hat_r = self.u_hat.view(np.float64)
         with _WISDOM_LOCK:
             _load_wisdom()
             flags = (planner, "FFTW_DESTROY_INPUT")
             self._fwd = pyfftw.FFTW(self._rhs, self._rhs_hat, axes=(1, 2),
                                     direction="FFTW_FORWARD", flags=flags, threads=threads)
-            self._inv = pyfftw.FFTW(self._inv_in, self.u, axes=(1, 2),
+            self._inv = pyfftw.FFTW(self._rhs_hat, self.u, axes=(1, 2),
                                     direction="FFTW_BACKWARD", flags=flags, threads=threads)
-            self._inv_half = pyfftw.FFTW(self._inv_in, self.u_half, axes=(1, 2),
+            self._inv_half = pyfftw.FFTW(self._rhs_hat, self.u_half, axes=(1, 2),
                                          direction="FFTW_BACKWARD", flags=flags, threads=threads)
             if planner != "FFTW_ESTIMATE":
                 _save_wisdom()
         self._scale = 1.0 / (nx * ny)
         self.gx, self.gy, self.lamx, self.lamy = grid.symbols()
-        self._lam = self.lamx[None, :] + self.lamy[:, None]
-        gg = self.gx[None, :] ** 2 + self.gy[:, None] ** 2
-        self._inv_gg = np.divide(1.0, gg, out=np.zeros_like(gg), where=gg > 0)
-        self._cache = {}
         self.fft_count = [0, 0]  # forward, inverse (for the benchmarks)
 
-    def _factors(self, alpha, beta, gamma, delta):
-        """Real per-mode factors A = (alpha + beta lam) / (gamma - delta lam)
-        and B = 1 / (gamma - delta lam) of a stage, computed once per dt."""
-        key = (alpha, beta, gamma, delta)
-        if key not in self._cache:
-            if len(self._cache) > 8:   # dt changed: forget old steps
-                self._cache.clear()
-            B = 1.0 / (gamma - delta * self._lam)
-            self._cache[key] = ((alpha + beta * self._lam) * B, B)
-        return self._cache[key]
-
-    def _update(self, factors, store, out_plan):
-        A, B = factors
-        kf.spectral_update(self._rhs_hat, self.u_hat, A, B, self.gx, self.gy, self._inv_gg,
-                           self._scale, self._inv_in, store)
+    def _update(self, alpha, beta, gamma, delta, store, out_plan):
+        """Solve and project the stage in Fourier space (in place in the
+        forward transform's output), then transform back with ``out_plan``."""
+        kf.spectral_update(self._rhs_hat_r, self._u_hat_r, self.lamx, self.lamy, self.gx, self.gy,
+                           alpha, beta, gamma, delta, self._scale, store)
         self._inverse(out_plan)
 
     # ---- state ---------------------------------------------------------------
@@ -136,7 +123,7 @@ class FluidSolver:
         self._rhs[...] = u
         self._forward()
         self.u_hat[...] = 0.0  # A = 0 below: only r_hat (= FFT(u)) is projected and stored
-        self._update(self._factors(0.0, 0.0, 1.0, 0.0), True, self._inv)
+        self._update(0.0, 0.0, 1.0, 0.0, True, self._inv)
 
     # ---- transforms ----------------------------------------------------------
     def _forward(self):
@@ -161,14 +148,14 @@ class FluidSolver:
         self._rhs_of(self.u, forcing)
         self._forward()
         a = 2.0 * self.rho / dt
-        self._update(self._factors(a, 0.0, a, self.mu), False, self._inv_half)
+        self._update(a, 0.0, a, self.mu, False, self._inv_half)
 
     def full_step(self, dt: float, forcing=None) -> None:
         """u <- velocity at t + dt: Crank-Nicolson viscosity, advection at u_half."""
         self._rhs_of(self.u_half, forcing)
         self._forward()
         a, m = self.rho / dt, 0.5 * self.mu
-        self._update(self._factors(a, m, a, m), True, self._inv)
+        self._update(a, m, a, m, True, self._inv)
 
     def euler_step(self, dt: float, forcing=None) -> None:
         """u <- velocity at t + dt, first order: backward-Euler viscosity,
@@ -176,7 +163,7 @@ class FluidSolver:
         self._rhs_of(self.u, forcing)
         self._forward()
         a = self.rho / dt
-        self._update(self._factors(a, 0.0, a, self.mu), True, self._inv)
+        self._update(a, 0.0, a, self.mu, True, self._inv)
 
     # ---- derived fields (output steps only) -----------------------------------
     def vorticity(self) -> np.ndarray:

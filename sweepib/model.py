@@ -6,9 +6,10 @@ import numpy as np
 from .fluid import FluidSolver
 from .forces import BeamForce, SpringForce, TargetForce
 from .grid import Grid
-from .kernels.delta import interpolate, spread
+from .kernels.delta import interpolate
 from .mechanisms import get_mechanism
 from .stability import choose_dt, effective_stiffness
+from .stencil import PointStencil
 from .structure import racetrack
 
 
@@ -53,8 +54,10 @@ class Model:
         self.F = np.zeros((n, 2))
         self._dX = np.zeros((n, 2))
         self._w = st.ds / self.grid.h ** 2
-        self._force_half = self._spread_at(self.X_half)
-        self._force_now = self._spread_at(self.X)
+        self._at_X = PointStencil(self.grid, n)       # stencil of X (and of X_half: _at_half)
+        self._at_half = PointStencil(self.grid, n)
+        self._force_half = self._spread_through(self._at_half)
+        self._force_now = self._spread_through(self._at_X)
         self.tracers = None
         self.mechanism.update(0.0, self.X)
 
@@ -66,12 +69,13 @@ class Model:
         for force in self.forces:
             force.apply(X, self.F)
 
-    def _spread_at(self, X):
-        """A forcing callback for the fluid: spread F at X into its rhs."""
-        g, F, w = self.grid, self.F, self._w
+    def _spread_through(self, st):
+        """A forcing callback for the fluid: spread F through the stencil
+        ``st`` (kept current by the step) into its rhs."""
+        F, w = self.F, self._w
 
         def forcing(rhs):
-            spread(X, F, w, g.x0, g.y0, g.h, rhs)
+            st.spread(F, w, rhs)
         return forcing
 
     def interpolate(self, X, u, out) -> np.ndarray:
@@ -94,12 +98,13 @@ class Model:
         tracers = self.tracers is not None
         if tracers:
             P_half = self.tracers + 0.5 * dt * self.interpolate(self.tracers, fl.u, self._UT)
-        self.interpolate(self.X, fl.u, self.U)
+        self._at_X.at(self.X).interpolate(fl.u, self.U)
         np.multiply(self.U, 0.5 * dt, out=self.X_half)
         self.X_half += self.X
+        self._at_half.at(self.X_half)
         self.compute_forces(self.X_half, self.t + 0.5 * dt)
         fl.half_step(dt, self._force_half)
-        self.interpolate(self.X_half, fl.u_half, self.U_half)
+        self._at_half.interpolate(fl.u_half, self.U_half)
         if tracers:
             self.tracers += dt * self.interpolate(P_half, fl.u_half, self._UT)
         fl.full_step(dt, self._force_half)
@@ -107,7 +112,7 @@ class Model:
 
     def _step_euler(self):
         dt, fl = self.dt, self.fluid
-        self.interpolate(self.X, fl.u, self.U_half)
+        self._at_X.at(self.X).interpolate(fl.u, self.U_half)
         if self.tracers is not None:
             self.tracers += dt * self.interpolate(self.tracers, fl.u, self._UT)
         self.compute_forces(self.X, self.t)
@@ -117,6 +122,7 @@ class Model:
     def pressure(self) -> np.ndarray:
         """(ny, nx) pressure, Pa, at the current state (output steps only)."""
         self.compute_forces(self.X, self.t)
+        self._at_X.at(self.X)
         return self.fluid.pressure(self._force_now)
 
     # ---- passive tracers (only when an output asks for them) -----------------

@@ -111,16 +111,16 @@ def test_kernels_match_reference(shape):
     nk = nx // 2 + 1
     r = rng.normal(size=(2, ny, nk)) + 1j * rng.normal(size=(2, ny, nk))
     uh = rng.normal(size=(2, ny, nk)) + 1j * rng.normal(size=(2, ny, nk))
-    o = np.empty_like(r)
-    uh2 = uh.copy()
-    lam = lx[None, :] + ly[:, None]
-    B = 1.0 / (3.0 - 0.2 * lam)
-    gg = gx[None, :] ** 2 + gy[:, None] ** 2
-    inv_gg = np.divide(1.0, gg, out=np.zeros_like(gg), where=gg > 0)
-    kf.spectral_update(r, uh2, (3.0 + 0.2 * lam) * B, B, gx, gy, inv_gg, 0.5, o, True)
     ref = kf.spectral_update_reference(r, uh, gx, gy, lx, ly, 3.0, 0.2, 3.0, 0.2)
+    o, uh2 = r.copy(), uh.copy()
+    kf.spectral_update(o.view(np.float64), uh2.view(np.float64), lx, ly, gx, gy,
+                       3.0, 0.2, 3.0, 0.2, 0.5, True)
     assert np.allclose(uh2, ref, rtol=1e-12, atol=1e-12)
     assert np.allclose(o, 0.5 * ref, rtol=1e-12, atol=1e-12)
+    o, uh3 = r.copy(), uh.copy()
+    kf.spectral_update(o.view(np.float64), uh3.view(np.float64), lx, ly, gx, gy,
+                       3.0, 0.2, 3.0, 0.2, 0.5, False)
+    assert np.array_equal(uh3, uh) and np.allclose(o, 0.5 * ref, rtol=1e-12, atol=1e-12)
 
 
 def test_max_speed_sees_nan():

@@ -38,45 +38,73 @@ def _axis(s, n):
 
 
 @njit(cache=True)
-def spread(X, F, w, x0, y0, h, out):
-    """Add w * F (n, 2) at points X (n, 2), m, onto out (2, ny, nx)."""
-    ny, nx = out.shape[1], out.shape[2]
+def stencil(X, x0, y0, h, nx, ny, I, W):
+    """The delta stencil of points X (n, 2), m, on an (ny, nx) grid:
+    I[p, :4] / I[p, 4:] the periodic x / y node indices, W[p, :4] / W[p, 4:]
+    their weights. Computing it is most of the cost of a spread or an
+    interpolation (two sines, two cosines per point), so a point set used
+    several times in a step computes it once."""
     inv_h = 1.0 / h
     for p in range(X.shape[0]):
         ix, wx = _axis((X[p, 0] - x0) * inv_h, nx)
         iy, wy = _axis((X[p, 1] - y0) * inv_h, ny)
+        for a in range(4):
+            I[p, a] = ix[a]
+            I[p, 4 + a] = iy[a]
+            W[p, a] = wx[a]
+            W[p, 4 + a] = wy[a]
+
+
+@njit(cache=True)
+def spread_stencil(I, W, F, w, out):
+    """Add w * F (n, 2) onto out (2, ny, nx) through a precomputed stencil."""
+    for p in range(I.shape[0]):
         fx = F[p, 0] * w
         fy = F[p, 1] * w
         for b in range(4):
-            j = iy[b]
-            cy = wy[b]
+            j = I[p, 4 + b]
+            cy = W[p, 4 + b]
             for a in range(4):
-                i = ix[a]
-                c = wx[a] * cy
+                i = I[p, a]
+                c = W[p, a] * cy
                 out[0, j, i] += fx * c
                 out[1, j, i] += fy * c
 
 
 @njit(cache=True)
-def interpolate(X, u, x0, y0, h, out):
-    """Velocity of the field u (2, ny, nx) at points X (n, 2) into out (n, 2)."""
-    ny, nx = u.shape[1], u.shape[2]
-    inv_h = 1.0 / h
-    for p in range(X.shape[0]):
-        ix, wx = _axis((X[p, 0] - x0) * inv_h, nx)
-        iy, wy = _axis((X[p, 1] - y0) * inv_h, ny)
+def interpolate_stencil(I, W, u, out):
+    """Velocity of u (2, ny, nx) at the stencil's points into out (n, 2)."""
+    for p in range(I.shape[0]):
         sx = 0.0
         sy = 0.0
         for b in range(4):
-            j = iy[b]
-            cy = wy[b]
+            j = I[p, 4 + b]
+            cy = W[p, 4 + b]
             for a in range(4):
-                i = ix[a]
-                c = wx[a] * cy
+                i = I[p, a]
+                c = W[p, a] * cy
                 sx += u[0, j, i] * c
                 sy += u[1, j, i] * c
         out[p, 0] = sx
         out[p, 1] = sy
+
+
+@njit(cache=True)
+def spread(X, F, w, x0, y0, h, out):
+    """Add w * F (n, 2) at points X (n, 2), m, onto out (2, ny, nx)."""
+    I = np.empty((X.shape[0], 8), np.int64)
+    W = np.empty((X.shape[0], 8))
+    stencil(X, x0, y0, h, out.shape[2], out.shape[1], I, W)
+    spread_stencil(I, W, F, w, out)
+
+
+@njit(cache=True)
+def interpolate(X, u, x0, y0, h, out):
+    """Velocity of the field u (2, ny, nx) at points X (n, 2) into out (n, 2)."""
+    I = np.empty((X.shape[0], 8), np.int64)
+    W = np.empty((X.shape[0], 8))
+    stencil(X, x0, y0, h, u.shape[2], u.shape[1], I, W)
+    interpolate_stencil(I, W, u, out)
 
 
 # ---------------------------------------------------------------------------

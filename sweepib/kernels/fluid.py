@@ -9,9 +9,30 @@ import numpy as np
 from numba import njit
 
 
+@njit(cache=True, inline="always")
+def _advection_at(u, out, s, j, jp, jm, i, ip, im):
+    ux = u[0, j, i]
+    uy = u[1, j, i]
+    uxe = u[0, j, ip]
+    uxw = u[0, j, im]
+    uyn = u[1, jp, i]
+    uys = u[1, jm, i]
+    for c in range(2):
+        qe = u[c, j, ip]
+        qw = u[c, j, im]
+        qn = u[c, jp, i]
+        qs = u[c, jm, i]
+        adv = ux * (qe - qw) + uy * (qn - qs) + (uxe * qe - uxw * qw) + (uyn * qn - uys * qs)
+        out[c, j, i] = -s * adv
+
+
 @njit(cache=True)
 def advection_rhs(u, rho, h, with_advection, out):
-    """out = -rho N(u); fields (2, ny, nx), periodic (zero without advection)."""
+    """out = -rho N(u); fields (2, ny, nx), periodic (zero without advection).
+
+    The wrap-around columns are done apart from the interior, so the
+    interior loop has no index tests (1.15-1.35x faster).
+    """
     ny, nx = u.shape[1], u.shape[2]
     if not with_advection:
         out[...] = 0.0
@@ -20,52 +41,52 @@ def advection_rhs(u, rho, h, with_advection, out):
     for j in range(ny):
         jp = j + 1 if j < ny - 1 else 0
         jm = j - 1 if j > 0 else ny - 1
-        for i in range(nx):
-            ip = i + 1 if i < nx - 1 else 0
-            im = i - 1 if i > 0 else nx - 1
-            ux = u[0, j, i]
-            uy = u[1, j, i]
-            uxe = u[0, j, ip]
-            uxw = u[0, j, im]
-            uyn = u[1, jp, i]
-            uys = u[1, jm, i]
-            for c in range(2):
-                qe = u[c, j, ip]
-                qw = u[c, j, im]
-                qn = u[c, jp, i]
-                qs = u[c, jm, i]
-                adv = ux * (qe - qw) + uy * (qn - qs) + (uxe * qe - uxw * qw) + (uyn * qn - uys * qs)
-                out[c, j, i] = -s * adv
+        _advection_at(u, out, s, j, jp, jm, 0, 1, nx - 1)
+        for i in range(1, nx - 1):
+            _advection_at(u, out, s, j, jp, jm, i, i + 1, i - 1)
+        _advection_at(u, out, s, j, jp, jm, nx - 1, 0, nx - 2)
 
 
 @njit(cache=True)
-def spectral_update(r_hat, u_hat, A, B, gx, gy, inv_gg, scale, out_hat, store):
-    """Helmholtz solve and exact discrete projection, mode by mode.
+def spectral_update(r, u, lamx, lamy, gx, gy, alpha, beta, gamma, delta, scale, store):
+    """Helmholtz solve and exact discrete projection, mode by mode, in place.
 
-    w = A u_hat + B r_hat (A, B: the stage's precomputed real factors, see
-    FluidSolver._factors), then w -= g (g . w) / |g|^2 (inv_gg = 1/|g|^2, 0
-    where g = 0). Writes scale * w into out_hat (the inverse FFT's input,
-    which FFTW destroys) and, if ``store``, w into u_hat.
-    Shapes: (2, ny, nx//2 + 1) complex; A, B, inv_gg (ny, nx//2+1);
-    gx (nx//2+1,), gy (ny,).
+    With lam = lamx[i] + lamy[j] (the Laplacian symbol),
+    w = ((alpha + beta lam) u_hat + r_hat) / (gamma - delta lam), then
+    w -= g (g . w) / |g|^2 (nothing where g = 0). Overwrites r_hat with
+    scale * w (the inverse FFT's input, which FFTW destroys) and, if
+    ``store``, u_hat with w.
+
+    r, u are float64 views of the (2, ny, nx//2 + 1) complex arrays, shape
+    (2, ny, 2 (nx//2 + 1)), so each mode's real and imaginary parts are
+    handled by the same real factors. The factors are recomputed from the
+    1-D symbols rather than read from (ny, nx//2+1) tables: the update is
+    memory-bound, and three fewer mode-sized streams make it 1.4-1.6x
+    faster (docs/performance.md).
     """
-    ny, nk = r_hat.shape[1], r_hat.shape[2]
+    ny, nk = r.shape[1], r.shape[2] // 2
     for j in range(ny):
         g2 = gy[j]
+        ly = lamy[j]
         for i in range(nk):
-            a = A[j, i]
-            b = B[j, i]
-            wx = a * u_hat[0, j, i] + b * r_hat[0, j, i]
-            wy = a * u_hat[1, j, i] + b * r_hat[1, j, i]
+            lam = lamx[i] + ly
+            b = 1.0 / (gamma - delta * lam)
+            a = (alpha + beta * lam) * b
             g1 = gx[i]
-            proj = (g1 * wx + g2 * wy) * inv_gg[j, i]
-            wx = wx - g1 * proj
-            wy = wy - g2 * proj
-            out_hat[0, j, i] = scale * wx
-            out_hat[1, j, i] = scale * wy
-            if store:
-                u_hat[0, j, i] = wx
-                u_hat[1, j, i] = wy
+            gg = g1 * g1 + g2 * g2
+            inv_gg = 1.0 / gg if gg > 0.0 else 0.0
+            for q in range(2):
+                k = 2 * i + q
+                wx = a * u[0, j, k] + b * r[0, j, k]
+                wy = a * u[1, j, k] + b * r[1, j, k]
+                proj = (g1 * wx + g2 * wy) * inv_gg
+                wx -= g1 * proj
+                wy -= g2 * proj
+                r[0, j, k] = scale * wx
+                r[1, j, k] = scale * wy
+                if store:
+                    u[0, j, k] = wx
+                    u[1, j, k] = wy
 
 
 @njit(cache=True)
