@@ -31,8 +31,11 @@ SCENES = {m: str(ROOT / "sweeps" / "scenes" / f"{m}.yaml") for m in ("peristalsi
 OUT = ROOT / "results" / "bench" / "accuracy"
 
 
-def sweeps(ref: int, periods: float):
-    grids = [n for n in (64, 96, 128, 192, 256, 384, 512, 600) if n <= ref]
+GRIDS = (64, 96, 128, 192, 256, 384, 512, 600)
+
+
+def sweeps(ref: int, periods: float, grids=None):
+    grids = sorted(set(grids or [n for n in GRIDS if n <= ref]) | {ref})
     common = {"time.periods": periods, "outputs.boundary": False}
     return {
         "grid": {"name": "grid", "scenes": {"mechanism": SCENES}, "set": {**common, "fluid.wo": 1.0},
@@ -99,12 +102,13 @@ def analyse_grid(cube, periods, name):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--parts", nargs="+", default=["grid", "dt", "wo", "skip"])
-    ap.add_argument("--ref", type=int, default=384)
+    ap.add_argument("--ref", type=int, default=384, help="finest grid of the grid ladder (the reference)")
+    ap.add_argument("--grids", nargs="+", type=int, help=f"grid ladder (default: those of {GRIDS} up to --ref)")
     ap.add_argument("--periods", type=float, default=2)
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--analyse-only", action="store_true")
     args = ap.parse_args()
-    specs = sweeps(args.ref, args.periods)
+    specs = sweeps(args.ref, args.periods, args.grids)
     cubes = {}
     for part in args.parts:
         if not args.analyse_only:
@@ -122,7 +126,8 @@ def _fmt(x, f="{:.3g}"):
 def report(cubes, args):
     lines = ["# Accuracy: run time against error", "",
              f"Command: `.venv/bin/python benchmarks/accuracy.py --parts {' '.join(cubes)} --ref {args.ref} "
-             f"--periods {args.periods:g}` (jobs under `results/bench/accuracy/`, resumable).", "",
+             + (f"--grids {' '.join(map(str, args.grids))} " if args.grids else "")
+             + f"--periods {args.periods:g}` (jobs under `results/bench/accuracy/`, resumable).", "",
              f"Every run simulates {args.periods:g} periods from rest; u_mean is the mean of the per-period "
              "means, the series error is the relative L2 difference of u/U over the last period. Errors are "
              "against the finest run of the same ladder. Wall times are single-threaded jobs, two at a time "

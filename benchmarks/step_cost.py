@@ -64,11 +64,19 @@ def scene(mech, n, threads):
         "grid.nx": n, "grid.ny": n, "solver.fft_threads": threads, "solver.fft_planner": "FFTW_MEASURE"})
 
 
-def breakdown(model):
-    """Per-step seconds of each piece, called as Model._step_midpoint calls it."""
-    m, fl, g = model, model.fluid, model.grid
-    for _ in range(3):
+def warm_model(mech, n, threads, steps=20):
+    """A model a few steps from rest (compiled, a non-trivial flow)."""
+    m = Model(scene(mech, n, threads))
+    for _ in range(steps):
         m.step()
+    return m
+
+
+def breakdown(model):
+    """Per-step seconds of each piece, called as Model._step_midpoint calls
+    it, and the FFT floor. The timing loops leave the buffers meaningless:
+    the caller discards the model afterwards."""
+    m, fl, g = model, model.fluid, model.grid
     parts = {}
     st = m._at_half.at(m.X_half)
     parts["stencil (x2)"] = 2 * best_time(lambda: st.at(m.X_half))
@@ -88,9 +96,7 @@ def breakdown(model):
     parts["FFT forward (2 x 2 real)"] = 2 * fwd
     parts["FFT inverse (2 x 2 real)"] = 2 * inv
     floor = 2 * fwd + 2 * inv
-    step = best_time(m.step, min_time=1.0)
-    # restore a sane state after the timing loops touched the buffers
-    return step, floor, parts
+    return floor, parts
 
 
 class NumpyStep:
@@ -158,8 +164,6 @@ class NumpyStep:
 
 def allocations(model, steps=200):
     """Bytes allocated per step (tracemalloc sees NumPy buffers) and the peak."""
-    for _ in range(3):
-        model.step()
     tracemalloc.start()
     snap0 = tracemalloc.take_snapshot()
     tracemalloc.reset_peak()
@@ -212,15 +216,17 @@ def main():
     for mech in ("peristalsis", "neuromechanical"):
         for n in args.grids:
             for th in args.threads:
-                m = Model(scene(mech, n, th))
-                step, floor, parts = breakdown(m)
+                # each measurement on a fresh model: the part timings spoil the state
+                m = warm_model(mech, n, th)
+                step = best_time(m.step, min_time=1.0)
+                floor, parts = breakdown(warm_model(mech, n, th))
                 row = dict(mechanism=mech, grid=n, threads=th, step=step, floor=floor, parts=parts,
                            points=m.structure.n)
                 if th == 1 and n <= args.numpy_max:
-                    ref = NumpyStep(m)
+                    ref = NumpyStep(warm_model(mech, n, th))
                     row["numpy_step"] = best_time(ref.step, min_time=1.0, repeats=3)
                 if th == 1:
-                    row["alloc_peak"], row["alloc_grown"] = allocations(m)
+                    row["alloc_peak"], row["alloc_grown"] = allocations(warm_model(mech, n, th))
                 rows.append(row)
                 print(f"{mech:16s} {n:4d}^2 threads={th}: step {step * 1e3:.3f} ms, floor {floor * 1e3:.3f} ms, "
                       f"ratio {step / floor:.2f}" + (f", numpy/ours {row['numpy_step'] / step:.1f}"
