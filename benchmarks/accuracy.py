@@ -10,6 +10,7 @@ Parts:
   dt     3 mechanisms at 128^2, dt_safety 0.6 / 0.3 / 0.15, midpoint and euler
   wo     peristalsis and neuromechanical at Wo = 0.3 and 16, grids 64 ... 256
   skip   the "skip what a scene does not need" table at 128^2
+  elastic  springs/beams round the whole walls against only near the heart, 128^2
 
     .venv/bin/python benchmarks/accuracy.py [--parts grid dt wo skip] [--ref 384] [--periods 2]
 """
@@ -52,6 +53,10 @@ def sweeps(ref: int, periods: float, grids=None):
                  "grid": {"fluid.wo": [0.3, 1.0], "fluid.advection": [True, False]},
                  # full box, or cropped to 5e-4 x 3.125e-4 m at the same h
                  "zip": [{"grid.ny": [128, 80], "grid.ly": [5.0e-4, 3.125e-4]}]},
+        # the always-on skip with a physical effect: elastic work only near the heart
+        "elastic": {"name": "elastic", "scenes": {"mechanism": {k: SCENES[k] for k in ("peristalsis", "neuromechanical")}},
+                    "set": {**common, "grid.nx": 128, "grid.ny": 128},
+                    "grid": {"fluid.wo": [0.3, 1.0], "structure.elastic_everywhere": [False, True]}},
     }
 
 
@@ -101,7 +106,7 @@ def analyse_grid(cube, periods, name):
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--parts", nargs="+", default=["grid", "dt", "wo", "skip"])
+    ap.add_argument("--parts", nargs="+", default=["grid", "dt", "wo", "skip", "elastic"])
     ap.add_argument("--ref", type=int, default=384, help="finest grid of the grid ladder (the reference)")
     ap.add_argument("--grids", nargs="+", type=int, help=f"grid ladder (default: those of {GRIDS} up to --ref)")
     ap.add_argument("--periods", type=float, default=2)
@@ -184,44 +189,76 @@ def report(cubes, args):
     if not {"grid", "dt", "wo"} <= set(cubes):   # a partial analysis must not drop the other tables
         print("docs/accuracy.md left as it is: it needs the grid, dt and wo parts together")
         if "skip" in cubes:
-            skips(cubes["skip"], args)
+            skips(cubes, args)
         return
     marker = "<!-- accuracy-tables:end -->"   # hand-written findings below it are kept
     old = page.read_text() if page.exists() else ""
     page.write_text("\n".join(lines) + "\n" + marker + (old.split(marker, 1)[1] if marker in old else "\n"))
     if "skip" in cubes:
-        skips(cubes["skip"], args)
+        skips(cubes, args)
     for p, c in cubes.items():
         io.write(c, ROOT / "results" / "bench" / f"accuracy_{p}.nc")
 
 
-def skips(c, args):
-    lines = ["# Skip what a scene does not need", "",
-             f"Command: `.venv/bin/python benchmarks/accuracy.py --parts skip --periods {args.periods:g}`. "
-             "128 x 128 cells of h = 3.9e-6 m, f = 1 Hz; Δu_mean against the full 5e-4 m box with advection. "
-             "The speed-ups are step times measured side by side in one process (`make bench-step`, table "
-             "\"What a scene can skip\" in docs/performance.md): the wall times of these runs shared the "
-             "machine with other jobs and are not comparable.", "",
-             "| optimisation | mechanism | Wo | u_mean | Δu_mean (relative) | within 1 % |",
-             "|---|---|---|---|---|---|"]
-    variants = {"cropped box (ly = 3.125e-4 m, 128 x 80)": dict(ny=80, advection=True),
-                "no advection": dict(ny=128, advection=False),
-                "both": dict(ny=80, advection=False)}
+def _delta(c, base_sel, sel):
+    """(max relative |du_mean| over mechanism and Wo, rows) of a variant."""
+    rows = []
     for mech in c.mechanism.values:
         for wo in c.wo.values:
-            base = c.sel(mechanism=mech, wo=wo, ny=128, advection=True)
-            u0 = float(base.u_mean)
-            for label, sel in variants.items():
-                x = c.sel(mechanism=mech, wo=wo, **sel)
-                u = float(x.u_mean)
-                d = abs(u - u0) / abs(u0)
-                lines.append(f"| {label} | {mech} | {wo:g} | {u:.4f} | {d:.3g} | {'yes' if d < 0.01 else 'no'} |")
+            u0 = float(c.sel(mechanism=mech, wo=wo, **base_sel).u_mean)
+            u = float(c.sel(mechanism=mech, wo=wo, **sel).u_mean)
+            rows.append((str(mech), float(wo), u, abs(u - u0) / abs(u0)))
+    return max(r[3] for r in rows), rows
+
+
+def skips(cubes, args):
+    """docs/skips.md: each skip with its speed-up (results/bench/skip_cost.nc,
+    from `make bench-step`), its Δu_mean (these runs) and whether it is on."""
+    import xarray as xr
+
+    c = cubes["skip"]
+    full = dict(ny=128, advection=True)
+    measured = {"cropped box": _delta(c, full, dict(ny=80, advection=True)),
+                "no advection": _delta(c, full, dict(ny=128, advection=False))}
+    if "elastic" in cubes:
+        measured["elastic work only near the heart"] = _delta(
+            cubes["elastic"], dict(elastic_everywhere=True), dict(elastic_everywhere=False))
+    exact = "0 (does not feed back)"
+    decided = {
+        "cropped box": "yes, in every preset (the loop fills 90 % x 40 % of the square box)",
+        "no advection": "no: at Wo = 0.3 it is negligible but saves little; at Wo = 1 it moves u_mean by more than 1 %",
+        "elastic work only near the heart": "yes, always (tethers hold the rest of the walls)",
+        "pressure/vorticity only on output steps": "yes, always",
+        "no FHN outside neuromechanical": "yes, always",
+    }
+    cost_path = ROOT / "results" / "bench" / "skip_cost.nc"
+    cost = xr.load_dataset(cost_path) if cost_path.exists() else None
+    lines = ["# Skip what a scene does not need", "",
+             f"Commands: `make bench-step` (speed-ups: step times side by side in one process, "
+             f"results/bench/skip_cost.nc) and `.venv/bin/python benchmarks/accuracy.py --parts skip elastic "
+             f"--periods {args.periods:g}` (Δu_mean: 128² runs, f = 1 Hz, Wo = 0.3 and 1, against the same "
+             "scene without the skip).", "",
+             "| optimisation | speed-up (range over mechanism, 128²-256²) | Δu_mean (largest, relative) | adopted |",
+             "|---|---|---|---|"]
+    for label, decision in decided.items():
+        sp = "not measured"
+        if cost is not None and label in cost.skip.values:
+            v = cost.speedup.sel(skip=label).values
+            v = v[np.isfinite(v)]
+            sp = f"{v.min():.2f}-{v.max():.2f}x" if v.size else "–"
+        du = f"{measured[label][0]:.2g}" if label in measured else exact
+        lines.append(f"| {label} | {sp} | {du} | {decision} |")
+    lines += ["", "Per run:", "", "| optimisation | mechanism | Wo | u_mean | Δu_mean (relative) |", "|---|---|---|---|---|"]
+    for label, (_, rows) in measured.items():
+        for mech, wo, u, d in rows:
+            lines.append(f"| {label} | {mech} | {wo:g} | {u:.4f} | {d:.3g} |")
     lines += ["", "Early stop (fewer periods once per-period means agree) is measured in docs/accuracy.md",
               "(Findings): safe for peristalsis at 1 %, not for the slowly settling mechanisms, so opt-in.",
-              "", "Other skips are structural and always on: pressure, vorticity and tracers are computed only",
-              "on snapshot steps and only when `outputs.fields` asks; springs and beams act only on the heart",
-              "section plus `structure.elastic_margin` points, the rest of the walls only carries tethers;",
-              "no FHN cable, muscle springs or pericardium is built outside the neuromechanical mechanism",
+              "", "The always-on skips are structural: pressure, vorticity and tracers are computed only on",
+              "snapshot steps and only when `outputs.fields` asks; springs and beams act only on the heart",
+              "section plus `structure.elastic_margin` points (`structure.elastic_everywhere: true` turns",
+              "this off, for this measurement); no FHN cable, muscle springs or pericardium is built outside",
+              "the neuromechanical mechanism",
               "(tests/test_neuromechanical.py::test_other_mechanisms_build_no_fhn_or_muscles)."]
     (ROOT / "docs" / "skips.md").write_text("\n".join(lines) + "\n")
 

@@ -177,20 +177,78 @@ def allocations(model, steps=200):
     return peak, grown
 
 
+# "skip" -> how the step looks without it: scene overrides, or extra work per step
+SKIPS = {
+    "cropped box": {"grid.ly": 3.125e-4},                       # grid.ny = 0.625 nx
+    "no advection": {"fluid.advection": False},
+    "elastic work only near the heart": {"structure.elastic_everywhere": True},
+    "pressure/vorticity only on output steps": "fields",
+    "no FHN outside neuromechanical": "fhn",
+}
+ADOPTING = ("cropped box", "no advection")   # skips that change the scene (the rest are always on)
+
+
 def skip_speedups(grids=(128, 256)):
-    """Step time of the full box against the skips, side by side (s)."""
+    """Speed-up of each skip, from step times measured side by side in one
+    process: for a skip a scene may take (cropped box, no advection) the
+    default step over the step with it; for an always-on skip the step
+    without it (extra work added back) over the default step."""
     out = []
     for mech in ("peristalsis", "neuromechanical"):
         for n in grids:
-            variants = {"full box": {}, "cropped box (ly = 0.625 lx)": {"grid.ny": int(0.625 * n), "grid.ly": 3.125e-4},
-                        "no advection": {"fluid.advection": False}}
-            times = {}
-            for label, over in variants.items():
-                sc = scene(mech, n, 1).replace(**over)
-                times[label] = best_time(Model(sc).step, min_time=1.0)
-            out.append(dict(mechanism=mech, grid=n, times=times))
-            print(mech, n, {k: f"{times['full box'] / v:.2f}x" for k, v in times.items()}, flush=True)
+            base = scene(mech, n, 1)
+            m = warm_model(mech, n, 1)
+            t0 = best_time(m.step, min_time=1.0)
+            speedup = {}
+            for label, how in SKIPS.items():
+                if isinstance(how, dict):
+                    over = dict(how, **({"grid.ny": int(0.625 * n)} if "grid.ly" in how else {}))
+                    mv = Model(base.replace(**over))
+                    for _ in range(20):
+                        mv.step()
+                    t = best_time(mv.step, min_time=1.0)
+                    speedup[label] = t0 / t if label in ADOPTING else t / t0
+                elif how == "fields":
+                    t = best_time(lambda: (m.step(), m.pressure(), m.fluid.vorticity()), min_time=1.0)
+                    speedup[label] = t / t0
+                elif mech != "neuromechanical":  # what carrying a cable and muscles would add
+                    nm = warm_model("neuromechanical", n, 1)
+                    t_nm, t_own = (best_time(_advancing(x), min_time=0.5) for x in (nm, m))
+                    speedup[label] = (t0 + t_nm - t_own) / t0
+                else:
+                    speedup[label] = np.nan
+            out.append(dict(mechanism=mech, grid=n, step=t0, speedup=speedup))
+            print(mech, n, {k: f"{v:.2f}x" for k, v in speedup.items()}, flush=True)
     return out
+
+
+def _advancing(model):
+    """A call that updates the model's mechanism one step further each time
+    (the FHN cable only integrates when time moves on)."""
+    clock = [model.t]
+
+    def call():
+        clock[0] += model.dt
+        model.mechanism.update(clock[0], model.X)
+    return call
+
+
+def write_skips(skips):
+    """results/bench/skip_cost.nc (read by benchmarks/accuracy.py for docs/skips.md)."""
+    import xarray as xr
+
+    mechs = sorted({r["mechanism"] for r in skips})
+    grids = sorted({r["grid"] for r in skips})
+    sp = np.full((len(mechs), len(grids), len(SKIPS)), np.nan)
+    st = np.full((len(mechs), len(grids)), np.nan)
+    for r in skips:
+        i, j = mechs.index(r["mechanism"]), grids.index(r["grid"])
+        sp[i, j] = [r["speedup"][k] for k in SKIPS]
+        st[i, j] = r["step"]
+    xr.Dataset({"speedup": (("mechanism", "grid", "skip"), sp, {"long_name": "step time without / with the skip"}),
+                "step": (("mechanism", "grid"), st, {"units": "s", "long_name": "default step"})},
+               coords={"mechanism": mechs, "grid": grids, "skip": list(SKIPS)}).to_netcdf(
+        ROOT / "results" / "bench" / "skip_cost.nc")
 
 
 def startup(cold: bool):
@@ -232,6 +290,7 @@ def main():
                       f"ratio {step / floor:.2f}" + (f", numpy/ours {row['numpy_step'] / step:.1f}"
                                                      if "numpy_step" in row else ""), flush=True)
     skips = skip_speedups()
+    write_skips(skips)
     cold, warm = startup(True), startup(False)
     write(rows, cold, warm, skips)
 
@@ -271,14 +330,16 @@ def write(rows, cold, warm, skips=()):
         lines.append(f"| {r['mechanism']} | {r['grid']}² | " + " | ".join(f"{r['parts'][k] * 1e3:.3f}" for k in names)
                      + f" | {sum(r['parts'].values()) * 1e3:.3f} | {r['step'] * 1e3:.3f} |")
     if skips:
-        labels = list(skips[0]["times"])
-        lines += ["", "## What a scene can skip: step time side by side", "",
-                  "| mechanism | grid | " + " | ".join(f"{k} (ms)" for k in labels) + " | speed-up: "
-                  + " | speed-up: ".join(labels[1:]) + " |", "|---|---|" + "---|" * (2 * len(labels) - 1)]
+        lines += ["", "## What a scene can skip: speed-up of each skip, side by side", "",
+                  "Default step = 128² or 256² full box with every always-on skip. A speed-up is the step without "
+                  "the skip over the step with it (for the last three the work is added back to the default step; "
+                  "docs/skips.md gives each one's Δu_mean and whether it is adopted).", "",
+                  "| mechanism | grid | default step (ms) | " + " | ".join(SKIPS) + " |",
+                  "|---|---|---|" + "---|" * len(SKIPS)]
         for r in skips:
-            t = r["times"]
-            lines.append(f"| {r['mechanism']} | {r['grid']}² | " + " | ".join(f"{t[k] * 1e3:.3f}" for k in labels)
-                         + " | " + " | ".join(f"{t[labels[0]] / t[k]:.2f}x" for k in labels[1:]) + " |")
+            lines.append(f"| {r['mechanism']} | {r['grid']}² | {r['step'] * 1e3:.3f} | "
+                         + " | ".join("–" if not np.isfinite(r["speedup"][k]) else f"{r['speedup'][k]:.2f}x"
+                                      for k in SKIPS) + " |")
     lines += ["", f"Start-up of a run (fresh process, import + build a 128² neuromechanical model + one step): "
               f"cold (empty numba cache and FFTW wisdom) {cold:.1f} s, warm {warm:.1f} s.", "",
               "`alloc per step` is the net growth of traced memory over 200 steps divided by 200 (tracemalloc "

@@ -51,7 +51,7 @@ def _cmd_show(args) -> int:
 
 
 def _load_sweep(args):
-    from .sweep import load_sweep
+    from .plan import load_sweep
     return load_sweep(args.sweep, preset=args.preset)
 
 
@@ -68,7 +68,8 @@ def _cmd_sweep(args) -> int:
 
 
 def _cmd_gather(args) -> int:
-    from .sweep import gather, load_sweep, recorded_preset
+    from .plan import load_sweep
+    from .sweep import gather, recorded_preset
 
     sweep = _load_sweep(args)
     if args.preset is None:  # gather what the last `sweepib sweep` ran, not the file's default

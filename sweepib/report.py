@@ -218,7 +218,7 @@ def snapshot_sweep(wo_sweep, wo: float = 1.0) -> dict:
     axis), with Wo set to ``wo`` and the snapshot outputs added, so it has
     the sweep's preset and fixed settings.
     """
-    from .sweep import expand
+    from .plan import expand
 
     jobs = expand(wo_sweep)
     by_mech: dict = {}
@@ -350,7 +350,7 @@ def _backflow(c) -> str:
 
 
 def _freq_mechanisms(freq_sweep) -> set:
-    from .sweep import expand
+    from .plan import expand
     return {j.scene.mechanism.name for j in expand(freq_sweep)} if freq_sweep is not None else set()
 
 
@@ -455,7 +455,8 @@ def build_report(wo="sweeps/wo.yaml", freq="sweeps/freq.yaml", *, preset: str | 
     """
     from . import io
     from .plot import plot_cube, plot_run
-    from .sweep import Layout, expand, load_sweep
+    from .plan import expand, load_sweep
+    from .sweep import Layout
 
     out = Path(out) if out is not None else Path(results) / "report"
     out.mkdir(parents=True, exist_ok=True)

@@ -90,6 +90,8 @@ class StructureSpec:
     pericardium_gap: float = _f(0.7, 0, 5, lo_open=True, doc="pericardium gap / d")
     k_pericardium: float | None = _f(None, 0, INF, doc="pericardium tether stiffness (null = k_target)")
     elastic_margin: int = _f(4, 2, 1000, doc="points into the rigid tube that keep springs/beams")
+    elastic_everywhere: bool = field(default=False, metadata=dict(
+        doc="springs/beams round the whole of both walls, not only the heart (measures that skip)"))
 
 
 @dataclass(frozen=True)

@@ -161,8 +161,13 @@ def racetrack(structure_spec, h: float, pericardium: bool = False) -> Structure:
     m = sp.elastic_margin
     springs, beams = [], []
     for offset, n_wall in ((0, n1), (n1, len(inner))):
-        run = np.concatenate([np.arange(n_wall - m, n_wall), np.arange(0, n_h + m)]) + offset
-        p, t = _chain(run)
+        if sp.elastic_everywhere:   # closed chains round the whole wall
+            ring = np.arange(n_wall) + offset
+            p, _ = _chain(np.r_[ring, ring[:1]])
+            _, t = _chain(np.r_[ring, ring[:2]])
+        else:
+            run = np.concatenate([np.arange(n_wall - m, n_wall), np.arange(0, n_h + m)]) + offset
+            p, t = _chain(run)
         springs.append(p)
         beams.append(t)
     springs = np.vstack(springs)

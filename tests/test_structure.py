@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from sweepib.fluid import FluidSolver
+from sweepib.forces import BeamForce, SpringForce
 from sweepib.grid import Grid
 from sweepib.kernels.delta import interpolate, spread
 from sweepib.kernels.forces import spring_force
@@ -99,3 +100,23 @@ def test_tethered_only_points_carry_no_elastic_work():
     assert elastic.sum() == 2 * (n_h + 2 * sp.elastic_margin)
     assert masks["target"][~elastic].all()          # the rest is tethered only
     assert not masks["target"][st.heart_bottom[1:-1]].any()
+
+
+def test_elastic_everywhere_closes_both_wall_chains_at_rest():
+    """The measurement switch: springs/beams round both whole walls, one
+    per segment (no duplicate at the seam), and no force at rest."""
+    sp = StructureSpec(elastic_everywhere=True)
+    st = racetrack(sp, 3.9e-6, pericardium=False)
+    n_wall = st.n  # no pericardium: every point is on one of the two walls
+    assert len(st.springs) == n_wall and len(st.beams) == n_wall
+    assert len({tuple(sorted(p)) for p in st.springs.tolist()}) == n_wall
+    masks = st.forces_per_point()
+    assert (masks["spring"] & masks["beam"]).all()
+    Y = st.X0.copy()
+    Y[::7] += 1e-3 * st.ds     # a small kink every 7 points, for scale
+    for force in (SpringForce(st.springs, st.spring_rest, 1.0, st.ds),
+                  BeamForce(st.beams, st.beam_C0, 1.0, st.ds)):
+        F, G = np.zeros_like(Y), np.zeros_like(Y)
+        force.apply(st.X0, F)
+        force.apply(Y, G)
+        assert np.abs(F).max() <= 1e-9 * np.abs(G).max()

@@ -18,8 +18,8 @@ import yaml
 import sweepib
 from sweepib import cli, io
 from sweepib.errors import SceneError
-from sweepib.sweep import (Layout, expand, known_presets, load_preset, load_sweep, run_job,
-                           run_sweep)
+from sweepib.plan import expand, known_presets, load_preset, load_sweep
+from sweepib.sweep import Layout, run_job, run_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENES = ROOT / "sweeps" / "scenes"
