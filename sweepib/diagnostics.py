@@ -63,6 +63,21 @@ class Probe:
         return self.model.structure.rigid_drift(self.model.X)[0] / self.d
 
 
+# name -> (dims, units, long_name) of the output series and snapshots a run
+# writes (a mechanism adds its own in ``Mechanism.variables``)
+OUTPUT_VARIABLES = {
+    "u_section": (("time",), "1", "section-averaged counterclockwise velocity / U (U = d/T)"),
+    "gap": (("time", "station"), "1", "heart-wall gap / d at each heart station"),
+    "gap_min": (("time",), "1", "minimum heart-wall gap / d"),
+    "u_centre": (("time",), "1", "max |axial velocity| / U on the heart centreline"),
+    "tether": (("time",), "1", "max rigid-wall drift from its targets / d"),
+    "X": (("time", "point", "xy"), "m", "boundary point positions"),
+    "vorticity": (("snap", "y", "x"), "1/s", "vorticity"),
+    "pressure": (("snap", "y", "x"), "Pa", "pressure (zero mean)"),
+    "tracers": (("snap", "tracer", "xy"), "m", "passive tracer positions"),
+    "boundary_snap": (("snap", "point", "xy"), "m", "boundary point positions at snapshot times"),
+}
+
 # name -> (dims, units, long_name) of what :func:`summarize` returns
 SUMMARY_VARIABLES = {
     "u_pulse": (("pulse",), "1", "u_section averaged over each complete period"),

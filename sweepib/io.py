@@ -16,36 +16,19 @@ import numpy as np
 import xarray as xr
 
 from . import __version__
-from .diagnostics import SUMMARY_VARIABLES
+from .diagnostics import OUTPUT_VARIABLES, SUMMARY_VARIABLES
 from .grid import Grid
 from .scene import scene_from_yaml
 
-_LONG = {
-    "u_section": ("1", "section-averaged counterclockwise velocity / U (U = d/T)"),
-    "gap": ("1", "heart-wall gap / d at each heart station"),
-    "gap_min": ("1", "minimum heart-wall gap / d"),
-    "u_centre": ("1", "max |axial velocity| / U on the heart centreline"),
-    "tether": ("1", "max rigid-wall drift from its targets / d"),
-    "X": ("m", "boundary point positions"),
-    "vorticity": ("1/s", "vorticity"),
-    "pressure": ("Pa", "pressure (zero mean)"),
-    "tracers": ("m", "passive tracer positions"),
-    "boundary_snap": ("m", "boundary point positions at snapshot times"),
-}
-
-
-def _attrs(name, variables=None):
-    if variables and name in variables:
-        _, units, long = variables[name]
-    else:
-        units, long = _LONG.get(name, ("", name))
+def _attrs(name, variables):
+    _, units, long = variables.get(name, ((), "", name))
     return {"units": units, "long_name": long}
 
 
-def _dims(name, ndim, variables, leading=()):
+def _dims(name, ndim, variables):
     if name in variables:
         return variables[name][0]
-    return tuple(leading) + tuple(f"{name}_dim{i}" for i in range(len(leading), ndim))
+    return tuple(f"{name}_dim{i}" for i in range(ndim))
 
 
 def to_dataset(record) -> xr.Dataset:
@@ -55,39 +38,28 @@ def to_dataset(record) -> xr.Dataset:
     t = series.pop("t", np.zeros(0))
     coords = {"time": ("time", t, {"units": "1", "long_name": "t / T"})}
     data = {}
+    var = {**OUTPUT_VARIABLES, **SUMMARY_VARIABLES, **record.variables}
+    if "gap" in series:
+        gap = series["gap"]
+        series["gap_min"] = gap.min(axis=1) if gap.size else gap.reshape(0)
     for name, arr in series.items():
-        if name == "X":
-            data[name] = (("time", "point", "xy"), arr, _attrs(name))
-        elif name == "gap":
-            data[name] = (("time", "station"), arr, _attrs(name))
-            data["gap_min"] = (("time",), arr.min(axis=1) if arr.size else arr.reshape(0),
-                               _attrs("gap_min"))
-        else:
-            data[name] = (_dims(name, arr.ndim, record.variables, ("time",)), arr,
-                          _attrs(name, record.variables))
+        data[name] = (_dims(name, arr.ndim, var), arr, _attrs(name, var))
     for name, (dims, arr, at) in record.coords.items():
         coords[name] = (dims, arr, at)
     for name, value in record.summary.items():
         value = np.asarray(value)
         if name == "u_pulse":
             coords["pulse"] = ("pulse", np.arange(len(value)), {"long_name": "period index"})
-        data[name] = (_dims(name, value.ndim, record.variables), value,
-                      _attrs(name, record.variables))
+        data[name] = (_dims(name, value.ndim, var), value, _attrs(name, var))
     snaps = {k: np.asarray(v) for k, v in record.snapshots.items()}
     if snaps:
         coords["snap_time"] = ("snap", snaps.pop("t"), {"units": "1", "long_name": "t / T of snapshot"})
-        g = Grid.from_spec(scene.grid)
-        x, y = g.coords()
         if "vorticity" in snaps or "pressure" in snaps:
+            x, y = Grid.from_spec(scene.grid).coords()
             coords["x"] = ("x", x, {"units": "m"})
             coords["y"] = ("y", y, {"units": "m"})
         for name, arr in snaps.items():
-            if name in ("vorticity", "pressure"):
-                data[name] = (("snap", "y", "x"), arr, _attrs(name))
-            elif name == "tracers":
-                data[name] = (("snap", "tracer", "xy"), arr, _attrs(name))
-            else:
-                data[name] = (("snap", "point", "xy"), arr, _attrs(name))
+            data[name] = (_dims(name, arr.ndim, var), arr, _attrs(name, var))
     attrs = {k: v for k, v in record.attrs.items()}
     g = scene.grid
     attrs.update(
@@ -170,7 +142,7 @@ def failed_dataset(scene, reason: str) -> xr.Dataset:
     attrs = dict(status="failed", reason=reason, fail_time=np.nan, fail_where="", wall_time=np.nan,
                  setup_time=np.nan, scene=scene.to_yaml(), scene_digest=scene.digest(),
                  sweepib_version=__version__, mechanism=scene.mechanism.name)
-    return xr.Dataset({"u_mean": ((), np.nan, _attrs("u_mean"))}, attrs=attrs)
+    return xr.Dataset({"u_mean": ((), np.nan, _attrs("u_mean", SUMMARY_VARIABLES))}, attrs=attrs)
 
 
 def _small_vars(path) -> xr.Dataset:

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .diagnostics import SUMMARY_VARIABLES, Probe, summarize
+from .diagnostics import Probe, summarize
 from .signatures import pulse_stats
 from .model import Model
 from .stability import Monitor
@@ -210,7 +210,6 @@ class Simulation:
         u = np.asarray(s.get("u_section", []))
         g = np.asarray(s.get("gap", []))
         rec.summary.update(summarize(self.scene, t, u, g, np.asarray(s.get("u_centre", []))))
-        rec.variables.update(SUMMARY_VARIABLES)
         pm = rec.summary["u_pulse"]
         drift = float(np.max(s.get("tether", [0.0])))
         rec.summary.update(m.mechanism.summary())
