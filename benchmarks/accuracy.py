@@ -121,7 +121,38 @@ def main():
         from sweepib.sweep import gather, rehash
         rehash(specs[part], results=OUT)   # job files made before a scene key was added
         cubes[part] = io.read(gather(specs[part], results=OUT))
+    if "grid" in cubes:
+        keep_reference(specs["grid"], args)
     report(cubes, args)
+
+
+def keep_reference(spec, args):
+    """Copy the grid ladder's finest runs (one per mechanism) into
+    results/reference/ (kept in git) with the command that made them."""
+    import shutil
+
+    from sweepib.plan import expand
+    from sweepib.sweep import Layout
+
+    dest = ROOT / "results" / "reference"
+    dest.mkdir(parents=True, exist_ok=True)
+    layout = Layout(OUT, spec["name"])
+    kept = []
+    for job in expand(spec):
+        src = layout.job_file(job.digest)
+        if job.scene.grid.nx == args.ref and src.exists():
+            name = f"{job.coords['mechanism']}_{args.ref}_wo1.nc"
+            shutil.copyfile(src, dest / name)
+            kept.append(f"- `{name}`: {job.scene.grid.nx} x {job.scene.grid.ny}, ds = h/2, dt auto "
+                        f"({job.scene.time.periods:g} periods from rest), job {job.digest}")
+    cmd = (f".venv/bin/python benchmarks/accuracy.py --parts grid --ref {args.ref} --periods {args.periods:g}"
+           + (f" --grids {' '.join(map(str, args.grids))}" if args.grids else ""))
+    (dest / "README.md").write_text(
+        "# Reference runs\n\nThe finest runs of the grid ladder (docs/accuracy.md), Wo = 1, f = 1 Hz, "
+        "every other setting from sweeps/scenes/<mechanism>.yaml. Made by\n\n"
+        f"    {cmd}\n\n(the runs are its jobs under results/bench/accuracy/grid/jobs/, copied here).\n\n"
+        + "\n".join(kept) + "\n\nOpen one with `sweepib.io.read(path)`; `sweepib.io.scene_from_dataset(ds)` rebuilds its "
+        "scene.\n")
 
 
 def _fmt(x, f="{:.3g}"):
