@@ -277,7 +277,9 @@ def skips(cubes, args):
             v = cost.speedup.sel(skip=label).values
             v = v[np.isfinite(v)]
             sp = f"{v.min():.2f}-{v.max():.2f}x" if v.size else "–"
-        du = f"{measured[label][0]:.2g}" if label in measured else exact
+        du = (f"{measured[label][0]:.2g}" if label in measured
+              else exact if label in ("pressure/vorticity only on output steps", "no FHN outside neuromechanical")
+              else "not measured")
         lines.append(f"| {label} | {sp} | {du} | {decision} |")
     lines += ["", "Per run:", "", "| optimisation | mechanism | Wo | u_mean | Δu_mean (relative) |", "|---|---|---|---|---|"]
     for label, (_, rows) in measured.items():
@@ -296,6 +298,10 @@ def skips(cubes, args):
 
 def plot(rows, cubes):
     import matplotlib
+
+    from sweepib.plan import known_presets, load_preset
+    presets = {name: int(load_preset(name).get("grid.nx", 0)) for name in known_presets()}
+    ref = max(r["nx"] for r in rows)
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, ax = plt.subplots(figsize=(6, 4.2))
@@ -305,15 +311,16 @@ def plot(rows, cubes):
         for r in rr:
             ax.annotate(f"{r['nx']}", (r["wall"], r["err_mean"]), fontsize=7, xytext=(3, 3),
                         textcoords="offset points")
-        for r in rr:   # the presets (quick 64^2, standard 128^2; both use the same h, cropped box)
-            if r["nx"] in (64, 128):
+        for r in rr:   # the presets at their h (they crop the box; the ladder runs the full box)
+            if r["nx"] in presets.values():
                 ax.plot(r["wall"], r["err_mean"], "s", ms=11, mfc="none", color="k")
-    ax.plot([], [], "s", ms=9, mfc="none", color="k", label="presets quick (64²), standard (128²)")
+    ax.plot([], [], "s", ms=9, mfc="none", color="k",
+            label="presets " + ", ".join(f"{k} ({v}²)" for k, v in presets.items() if v != ref))
     ax.axhline(0.05, color="k", ls=":", lw=0.8)
     ax.set_xlabel("wall time per run (s)")
     ax.set_ylabel("relative error of u_mean")
-    ax.set_title("run time against error (Wo = 1; labels: grid)\nwall times from a loaded 2-core machine; "
-                 "impedance's flow is ~0.001 U", fontsize=9)
+    ax.set_title(f"run time against error (Wo = 1; labels: grid; reference {ref}²)\nwall times from a loaded "
+                 "2-core machine; impedance's flow is ~0.001 U", fontsize=9)
     ax.legend()
     fig.tight_layout()
     fig.savefig(ROOT / "docs" / "accuracy.png", dpi=110)
