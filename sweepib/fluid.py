@@ -16,6 +16,7 @@ import pickle
 import threading
 from pathlib import Path
 
+import numba
 import numpy as np
 import pyfftw
 
@@ -61,7 +62,8 @@ class FluidSolver:
     advection : bool
         Include the nonlinear term.
     threads : int
-        FFTW threads.
+        FFTW threads; above 1 the advection and Fourier-update kernels run
+        row-parallel on as many numba threads.
     planner : str
         FFTW planning effort (``FFTW_ESTIMATE``, ``FFTW_MEASURE`` ...).
 
@@ -107,13 +109,18 @@ class FluidSolver:
             if planner != "FFTW_ESTIMATE":
                 _save_wisdom()
         self._scale = 1.0 / (nx * ny)
+        if threads > 1:   # the grid kernels share the run's threads with FFTW
+            numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+            self._spectral_update, self._advection_rhs = kf.spectral_update_parallel, kf.advection_rhs_parallel
+        else:
+            self._spectral_update, self._advection_rhs = kf.spectral_update, kf.advection_rhs
         self.gx, self.gy, self.lamx, self.lamy = grid.symbols()
         self.fft_count = [0, 0]  # forward, inverse (for the benchmarks)
 
     def _update(self, alpha, beta, gamma, delta, store, out_plan):
         """Solve and project the stage in Fourier space (in place in the
         forward transform's output), then transform back with ``out_plan``."""
-        kf.spectral_update(self._rhs_hat_r, self._u_hat_r, self.lamx, self.lamy, self.gx, self.gy,
+        self._spectral_update(self._rhs_hat_r, self._u_hat_r, self.lamx, self.lamy, self.gx, self.gy,
                            alpha, beta, gamma, delta, self._scale, store)
         self._inverse(out_plan)
 
@@ -137,7 +144,7 @@ class FluidSolver:
     # ---- stages ----------------------------------------------------------------
     def _rhs_of(self, u, forcing) -> None:
         """self._rhs <- f - rho N(u)."""
-        kf.advection_rhs(u, self.rho, self.grid.h, self.advection, self._rhs)
+        self._advection_rhs(u, self.rho, self.grid.h, self.advection, self._rhs)
         if forcing is None:
             self._rhs += self.f
         else:

@@ -136,7 +136,7 @@ class MonitorSpec:
 
 @dataclass(frozen=True)
 class SolverSpec:
-    fft_threads: int = _f(1, 1, 64, doc="FFTW threads")
+    fft_threads: int = _f(1, 1, 64, doc="threads of one run (FFTW and the row-parallel grid kernels)")
     fft_planner: str = _c("FFTW_MEASURE", ("FFTW_ESTIMATE", "FFTW_MEASURE", "FFTW_PATIENT"))
 
 

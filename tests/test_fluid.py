@@ -143,3 +143,25 @@ def test_pressure_balances_a_gradient_force():
     s.f[1] = -(np.roll(phi, -1, 0) - np.roll(phi, 1, 0)) / (2 * h)
     p = s.pressure()
     assert np.abs(p - (-phi + phi.mean())).max() < 1e-10
+
+
+def test_row_parallel_kernels_match_the_serial_ones_exactly():
+    """A 2-thread run uses row-parallel copies of the grid kernels; rows are
+    independent, so the results must be bit-identical."""
+    rng = np.random.default_rng(3)
+    ny, nx = 24, 20
+    u = rng.normal(size=(2, ny, nx))
+    a, b = np.empty_like(u), np.empty_like(u)
+    kf.advection_rhs(u, 2.0, 0.3, True, a)
+    kf.advection_rhs_parallel(u, 2.0, 0.3, True, b)
+    assert np.array_equal(a, b)
+    gx, gy, lx, ly = Grid(nx, ny, nx * 0.3, ny * 0.3).symbols()
+    nk = nx // 2 + 1
+    r = rng.normal(size=(2, ny, nk)) + 1j * rng.normal(size=(2, ny, nk))
+    uh = rng.normal(size=(2, ny, nk)) + 1j * rng.normal(size=(2, ny, nk))
+    outs = []
+    for kernel in (kf.spectral_update, kf.spectral_update_parallel):
+        o, w = r.copy(), uh.copy()
+        kernel(o.view(np.float64), w.view(np.float64), lx, ly, gx, gy, 3.0, 0.2, 3.0, 0.2, 0.5, True)
+        outs.append((o, w))
+    assert np.array_equal(outs[0][0], outs[1][0]) and np.array_equal(outs[0][1], outs[1][1])

@@ -6,7 +6,7 @@ divergence (Fourier symbol i g / h with g = sin(k h)), the 5-point Laplacian
 advection N(u) = (u.D0 u + D0.(u u)) / 2.
 """
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 
 @njit(cache=True, inline="always")
@@ -26,8 +26,7 @@ def _advection_at(u, out, s, j, jp, jm, i, ip, im):
         out[c, j, i] = -s * adv
 
 
-@njit(cache=True)
-def advection_rhs(u, rho, h, with_advection, out):
+def _advection_rhs(u, rho, h, with_advection, out):
     """out = -rho N(u); fields (2, ny, nx), periodic (zero without advection).
 
     The wrap-around columns are done apart from the interior, so the
@@ -38,7 +37,7 @@ def advection_rhs(u, rho, h, with_advection, out):
         out[...] = 0.0
         return
     s = rho * 0.25 / h  # 1/2 (skew form) * 1/(2h) (central difference)
-    for j in range(ny):
+    for j in prange(ny):
         jp = j + 1 if j < ny - 1 else 0
         jm = j - 1 if j > 0 else ny - 1
         _advection_at(u, out, s, j, jp, jm, 0, 1, nx - 1)
@@ -47,8 +46,7 @@ def advection_rhs(u, rho, h, with_advection, out):
         _advection_at(u, out, s, j, jp, jm, nx - 1, 0, nx - 2)
 
 
-@njit(cache=True)
-def spectral_update(r, u, lamx, lamy, gx, gy, alpha, beta, gamma, delta, scale, store):
+def _spectral_update(r, u, lamx, lamy, gx, gy, alpha, beta, gamma, delta, scale, store):
     """Helmholtz solve and exact discrete projection, mode by mode, in place.
 
     With lam = lamx[i] + lamy[j] (the Laplacian symbol),
@@ -65,7 +63,7 @@ def spectral_update(r, u, lamx, lamy, gx, gy, alpha, beta, gamma, delta, scale, 
     faster (docs/performance.md).
     """
     ny, nk = r.shape[1], r.shape[2] // 2
-    for j in range(ny):
+    for j in prange(ny):
         g2 = gy[j]
         ly = lamy[j]
         for i in range(nk):
@@ -87,6 +85,14 @@ def spectral_update(r, u, lamx, lamy, gx, gy, alpha, beta, gamma, delta, scale, 
                 if store:
                     u[0, j, k] = wx
                     u[1, j, k] = wy
+
+
+# Each kernel twice: serial (prange runs as range), and row-parallel for a
+# run that asks for more than one thread (same results: no reductions).
+advection_rhs = njit(cache=True)(_advection_rhs)
+advection_rhs_parallel = njit(cache=True, parallel=True)(_advection_rhs)
+spectral_update = njit(cache=True)(_spectral_update)
+spectral_update_parallel = njit(cache=True, parallel=True)(_spectral_update)
 
 
 @njit(cache=True)
