@@ -7,12 +7,14 @@ docs/skips.md, docs/accuracy.png and results/bench/accuracy_<part>.nc.
 
 Parts:
   grid   3 mechanisms at Wo = 1, f = 1 Hz, grids 64 ... REF (dt auto)
+  fine   the REF point of the mechanisms whose default step diverges there,
+         at dt_safety 0.3 (fills those points of the grid ladder)
   dt     3 mechanisms at 128^2, dt_safety 0.6 / 0.3 / 0.15, midpoint and euler
   wo     peristalsis and neuromechanical at Wo = 0.3 and 16, grids 64 ... 256
   skip   the "skip what a scene does not need" table at 128^2
   elastic  springs/beams round the whole walls against only near the heart, 128^2
 
-    .venv/bin/python benchmarks/accuracy.py [--parts grid dt wo skip] [--ref 384] [--periods 2]
+    .venv/bin/python benchmarks/accuracy.py [--parts grid fine dt wo skip elastic] [--ref 600] [--periods 2]
 """
 from __future__ import annotations
 
@@ -53,6 +55,11 @@ def sweeps(ref: int, periods: float, grids=None):
                  "grid": {"fluid.wo": [0.3, 1.0], "fluid.advection": [True, False]},
                  # full box, or cropped to 5e-4 x 3.125e-4 m at the same h
                  "zip": [{"grid.ny": [128, 80], "grid.ly": [5.0e-4, 3.125e-4]}]},
+        # finest-grid runs redone at half the default dt_safety where the default diverged
+        # (the beam-limited regime of passive walls, docs/stability.md); used by the grid analysis
+        "fine": {"name": "fine", "scenes": {"mechanism": {"neuromechanical": SCENES["neuromechanical"]}},
+                 "set": {**common, "fluid.wo": 1.0, "time.dt_safety": 0.3},
+                 "zip": [{"grid.nx": [ref], "grid.ny": [ref]}]},
         # the always-on skip with a physical effect: elastic work only near the heart
         "elastic": {"name": "elastic", "scenes": {"mechanism": {k: SCENES[k] for k in ("peristalsis", "neuromechanical")}},
                     "set": {**common, "grid.nx": 128, "grid.ny": 128},
@@ -77,7 +84,7 @@ def analyse_grid(cube, periods, name):
     nxs = cube.nx.values
     for mech in cube.mechanism.values:
         c = cube.sel(mechanism=mech)
-        done = [k for k in range(len(nxs)) if str(c.status.isel(nx=k).values) == "ok"]
+        done = [k for k in range(len(nxs)) if str(c.status.isel(nx=k).values).startswith("ok")]
         c = c.isel(nx=done)          # the reference is the finest finished grid
         nxs = cube.nx.values[done]
         ref_u, ref_s = float(c.u_mean.isel(nx=-1)), c.u_section.isel(nx=-1).values[sel]
@@ -106,8 +113,8 @@ def analyse_grid(cube, periods, name):
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--parts", nargs="+", default=["grid", "dt", "wo", "skip", "elastic"])
-    ap.add_argument("--ref", type=int, default=384, help="finest grid of the grid ladder (the reference)")
+    ap.add_argument("--parts", nargs="+", default=["grid", "fine", "dt", "wo", "skip", "elastic"])
+    ap.add_argument("--ref", type=int, default=600, help="finest grid of the grid ladder (the reference)")
     ap.add_argument("--grids", nargs="+", type=int, help=f"grid ladder (default: those of {GRIDS} up to --ref)")
     ap.add_argument("--periods", type=float, default=2)
     ap.add_argument("--jobs", type=int, default=2)
@@ -122,37 +129,65 @@ def main():
         rehash(specs[part], results=OUT)   # job files made before a scene key was added
         cubes[part] = io.read(gather(specs[part], results=OUT))
     if "grid" in cubes:
-        keep_reference(specs["grid"], args)
+        from sweepib.sweep import gather
+        cubes["grid"] = fill_diverged(cubes["grid"], io.read(gather(specs["fine"], results=OUT)))
+        keep_reference(specs["grid"], cubes["grid"], args)
     report(cubes, args)
 
 
-def keep_reference(spec, args):
-    """Copy the grid ladder's finest runs (one per mechanism) into
-    results/reference/ (kept in git) with the command that made them."""
-    import shutil
+def fill_diverged(grid, fine):
+    """Grid-ladder points whose default-dt run diverged, taken from the
+    'fine' part (the same point at a smaller dt_safety) where that one is ok.
+    Their status becomes "ok (dt_safety X)"; the diverged run stays in its
+    job file."""
+    grid = grid.copy(deep=True)
+    grid["status"] = grid.status.astype(object)
+    for mech in fine.mechanism.values:
+        for nx in fine.nx.values:
+            f = fine.sel(mechanism=mech, nx=nx)
+            at = dict(mechanism=mech, nx=nx)
+            if str(f.status.values) != "ok" or str(grid.status.sel(**at).values) == "ok":
+                continue
+            for v in ("u_mean", "u_section", "wall_time", "steps", "dt", "job"):
+                grid[v].loc[at] = f[v].values
+            safety = yaml_value(str(fine.attrs["sweep"]), "time.dt_safety")
+            grid["status"].loc[at] = f"ok (dt_safety {safety})"
+    return grid
 
-    from sweepib.plan import expand
-    from sweepib.sweep import Layout
+
+def yaml_value(text, key):
+    import yaml
+    return yaml.safe_load(text)["set"][key]
+
+
+def keep_reference(spec, cube, args):
+    """Copy the grid ladder's finest runs (one per mechanism, where it is ok)
+    into results/reference/ (kept in git) with the commands that made them."""
+    import shutil
 
     dest = ROOT / "results" / "reference"
     dest.mkdir(parents=True, exist_ok=True)
-    layout = Layout(OUT, spec["name"])
     kept = []
-    for job in expand(spec):
-        src = layout.job_file(job.digest)
-        if job.scene.grid.nx == args.ref and src.exists():
-            name = f"{job.coords['mechanism']}_{args.ref}_wo1.nc"
-            shutil.copyfile(src, dest / name)
-            kept.append(f"- `{name}`: {job.scene.grid.nx} x {job.scene.grid.ny}, ds = h/2, dt auto "
-                        f"({job.scene.time.periods:g} periods from rest), job {job.digest}")
-    cmd = (f".venv/bin/python benchmarks/accuracy.py --parts grid --ref {args.ref} --periods {args.periods:g}"
-           + (f" --grids {' '.join(map(str, args.grids))}" if args.grids else ""))
+    for mech in cube.mechanism.values:
+        c = cube.sel(mechanism=mech, nx=args.ref)
+        status = str(c.status.values)
+        part = "fine" if "dt_safety" in status else "grid"
+        if not status.startswith("ok"):
+            kept.append(f"- {mech}: no reference at {args.ref}²: the run {status} ({str(c.reason.values)})")
+            continue
+        name = f"{mech}_{args.ref}_wo1.nc"
+        shutil.copyfile(OUT / part / "jobs" / f"{str(c.job.values)}.nc", dest / name)
+        kept.append(f"- `{name}`: {args.ref} x {args.ref}, ds = h/2, dt {float(c.dt):.3g} s, "
+                    f"{args.periods:g} periods from rest, status {status}, {float(c.wall_time) / 60:.0f} min on "
+                    f"one core (part `{part}`, job {str(c.job.values)})")
+    cmd = f".venv/bin/python benchmarks/accuracy.py --parts fine grid --ref {args.ref} --periods {args.periods:g}"
     (dest / "README.md").write_text(
         "# Reference runs\n\nThe finest runs of the grid ladder (docs/accuracy.md), Wo = 1, f = 1 Hz, "
         "every other setting from sweeps/scenes/<mechanism>.yaml. Made by\n\n"
-        f"    {cmd}\n\n(the runs are its jobs under results/bench/accuracy/grid/jobs/, copied here).\n\n"
-        + "\n".join(kept) + "\n\nOpen one with `sweepib.io.read(path)`; `sweepib.io.scene_from_dataset(ds)` rebuilds its "
-        "scene.\n")
+        f"    {cmd}\n\n(the runs are its jobs under results/bench/accuracy/<part>/jobs/, copied here; part "
+        "`fine` reruns, at a smaller dt_safety, the finest points whose default step diverged).\n\n"
+        + "\n".join(kept) + "\n\nOpen one with `sweepib.io.read(path)`; `sweepib.io.scene_from_dataset(ds)` "
+        "rebuilds its scene.\n")
 
 
 def _fmt(x, f="{:.3g}"):
