@@ -45,9 +45,11 @@ report: $(STAMP)
 ## benchmarks (tables in docs/, data in results/bench/)
 bench: bench-stability bench-step bench-accuracy
 
-## largest stable dt map, fitted law, dt: auto and divergence checks -> docs/stability.md
+## largest stable dt map, fitted law, dt: auto and divergence checks -> docs/stability.md,
+## and long runs where beams set the step -> docs/stability_long.md
 bench-stability: $(STAMP)
 	$(BIN)/python benchmarks/stability.py
+	$(BIN)/python benchmarks/stability_long.py
 
 ## one step against the FFT floor and a NumPy step, 128-600^2, 1 and 2 threads -> docs/performance.md
 bench-step: $(STAMP)

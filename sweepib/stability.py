@@ -17,6 +17,8 @@ from .kernels.fluid import max_speed
 #     k_eff  = max(k_tether + A_MUSCLE k_muscle, A_SPRING k_spring / h^2,
 #                  A_BEAM k_beam / h^4 * sqrt(h / (2 ds)))
 #
+# (A_BEAM_PASSIVE instead of A_BEAM where some beam points are untethered)
+#
 # The explicit limit of a point of stiffness k (N/m^3) carrying the fluid
 # mass of about one cell. It does not depend on viscosity (Wo 0.3-16),
 # contraction (up to 0.95) or the phase of the beat. Springs and beams bind
@@ -29,6 +31,12 @@ from .kernels.fluid import max_speed
 C_INERTIAL = 3.25
 A_SPRING = 0.185
 A_BEAM = 1.1      # at ds = h / 2; re-measured after the wall-junction fix (docs/stability.md, last section)
+# Walls with untethered beam points (impedance's passive section, the
+# neuromechanical heart): the 200-step probes miss a slow instability of
+# those walls that grows once they move, at t/T ~ 0.3. Long runs at 512^2,
+# 600^2 and its 256^2 equivalent diverged at 0.6 x the A_BEAM law and lasted
+# at 0.45 x (docs/stability_long.md); 2.5 puts `auto` at 0.4 x that law.
+A_BEAM_PASSIVE = 4.4
 A_MUSCLE = 0.45   # an envelope, not a fit: see docs/stability.md
 
 
@@ -47,15 +55,20 @@ def effective_stiffness(forces, h: float, ds: float, k_muscle: float = 0.0) -> f
     ``A_MUSCLE`` times the muscles' k_muscle (the two add), wall springs
     ``A_SPRING k / h^2`` and beams ``A_BEAM k / h^4 sqrt(h / 2 ds)``: the
     measured weights of the modes the delta kernel resolves. The largest wins.
+    Beams on a wall with untethered points take ``A_BEAM_PASSIVE`` (measured
+    over long runs, not short probes).
     """
     k_tether, k = 0.0, 0.0
+    tethered = np.concatenate([f.idx for f in forces if isinstance(f, TargetForce)] + [np.zeros(0, np.int64)])
     for f in forces:
         if isinstance(f, TargetForce) and f.k.size:
             k_tether = max(k_tether, float(f.k.max()))
         elif isinstance(f, SpringForce):
             k = max(k, A_SPRING * f.k / h ** 2)
         elif isinstance(f, BeamForce):
-            k = max(k, A_BEAM * f.k / h ** 4 * math.sqrt(h / (2 * ds)))
+            passive = not np.isin(f.triples[:, 1], tethered).all()
+            a = A_BEAM_PASSIVE if passive else A_BEAM
+            k = max(k, a * f.k / h ** 4 * math.sqrt(h / (2 * ds)))
     return max(k, k_tether + A_MUSCLE * k_muscle)
 
 

@@ -125,3 +125,30 @@ def test_effective_stiffness_adds_muscles_to_tethers():
     sc = _scene("neuromechanical", **{"mechanism.k_muscle": 1e8})
     k = Model(sc).k_eff
     assert k == pytest.approx(sc.structure.k_target + A_MUSCLE * 1e8)
+
+
+def test_passive_walls_get_the_long_run_beam_law():
+    """Untethered beam points take A_BEAM_PASSIVE; fully tethered walls keep A_BEAM."""
+    from sweepib.stability import A_BEAM, A_BEAM_PASSIVE
+    over = {"grid.nx": 128, "grid.ny": 128, "structure.k_beam": 1e-17 * 4 ** 4}   # beam-limited
+    k = {name: Model(_scene(name, **over)).k_eff for name in ("peristalsis", "impedance", "neuromechanical")}
+    assert k["impedance"] == pytest.approx(k["peristalsis"] * A_BEAM_PASSIVE / A_BEAM)
+    assert k["neuromechanical"] == pytest.approx(k["impedance"], rel=1e-3)   # + its small muscle term
+
+
+def test_auto_outlasts_the_slow_passive_wall_instability():
+    """The instability the short probes miss (docs/stability_long.md): at
+    256^2 with k_beam x 16 (the beam term of 512^2 with the default walls)
+    impedance's passive section diverges near t/T = 0.34 at 0.6 x the
+    tethered-wall law, and lasts past it with `dt: auto`."""
+    from sweepib.stability import A_BEAM, A_BEAM_PASSIVE
+    sc = _scene("impedance", **{"grid.nx": 256, "grid.ny": 256, "structure.k_beam": 1.6e-16,
+                                "time.periods": 0.4})
+    model = Model(sc)
+    old = 0.6 * stable_dt(sc.fluid.rho, sc.grid.h, model.k_eff * A_BEAM / A_BEAM_PASSIVE)
+    bad = Simulation(sc.replace(**{"time.dt": old})).run()
+    assert bad.attrs["status"] == "diverged"
+    assert 0.25 < bad.attrs["fail_time"] < 0.4
+    assert model.dt < 0.6 * old       # auto is below the step that failed ...
+    ok = Simulation(sc).run()
+    assert ok.attrs["status"] == "ok", ok.attrs["reason"]   # ... and outlasts the failure

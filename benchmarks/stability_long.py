@@ -1,0 +1,88 @@
+"""Long-horizon check of `dt: auto` where beams set the step (issue 5, part 3).
+
+The stability map (benchmarks/stability.py) probes 200 steps. At 512^2 and
+600^2 the default walls are beam-limited, and there the grid ladder's
+impedance and neuromechanical runs diverged at t/T ~ 0.3 with dt auto,
+while peristalsis did not. This check reproduces that regime cheaply: at
+256^2 with k_beam x 16 the beam term of the law is the same as at 512^2 with
+the default k_beam (k_eff = A_BEAM k_beam / h^4). Each mechanism runs to
+0.6 T (past the failures and the pinch's peak at 0.5 T) at several
+fixed steps (fractions of the tethered-wall law) and with `dt: auto`;
+results in docs/stability_long.md and
+results/bench/stability_long.nc.
+
+    .venv/bin/python benchmarks/stability_long.py [--jobs 1]
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+import sweepib  # noqa: E402
+from sweepib import io  # noqa: E402
+from sweepib.model import Model  # noqa: E402
+from sweepib.stability import A_BEAM, A_BEAM_PASSIVE, stable_dt  # noqa: E402
+from sweepib.sweep import gather, run_sweep  # noqa: E402
+
+OUT = ROOT / "results" / "bench" / "stability_long"
+SAFETY = [0.6, 0.45, 0.3]   # fractions of the tethered-wall law
+
+
+SCENES = {m: str(ROOT / "sweeps" / "scenes" / f"{m}.yaml") for m in ("peristalsis", "impedance", "neuromechanical")}
+
+
+def tethered_law(nx: int, k_beam: float) -> float:
+    """The law's dt with A_BEAM for every wall (as before A_BEAM_PASSIVE), s."""
+    sc = sweepib.load_scene(SCENES["impedance"], **{"grid.nx": nx, "grid.ny": nx, "structure.k_beam": k_beam})
+    return stable_dt(sc.fluid.rho, sc.grid.h, Model(sc).k_eff * A_BEAM / A_BEAM_PASSIVE)
+
+
+def specs(nx: int, k_beam: float, law: float):
+    common = {"grid.nx": nx, "grid.ny": nx, "fluid.wo": 1.0, "time.periods": 0.6,
+              "structure.k_beam": k_beam, "outputs.boundary": False}
+    fixed = {"name": f"beam_{nx}_fixed", "scenes": {"mechanism": SCENES}, "set": common,
+             "grid": {"time.dt": [round(s * law, 12) for s in SAFETY]}}
+    auto = {"name": f"beam_{nx}_auto", "scenes": {"mechanism": SCENES}, "set": common}
+    return fixed, auto
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--nx", type=int, default=256)
+    args = ap.parse_args()
+    factor = (512 / args.nx) ** 4     # the beam term of 512^2 with the default k_beam
+    k_beam = 1e-17 * factor
+    law = tethered_law(args.nx, k_beam)
+    fixed, auto = specs(args.nx, k_beam, law)
+    cubes = []
+    for sp in (fixed, auto):
+        run_sweep(sp, results=OUT, n_jobs=args.jobs)
+        cubes.append(io.read(gather(sp, results=OUT)))
+    io.write(cubes[0], ROOT / "results" / "bench" / "stability_long.nc")
+    lines = ["# Long-horizon check of dt: auto where beams set the step", "",
+             f"Command: `.venv/bin/python benchmarks/stability_long.py --nx {args.nx}`. {args.nx}² with "
+             f"k_beam = {k_beam:.3g} N m (x{factor:g}): the law's beam term equals that of 512² with the "
+             "default walls. Wo = 1, f = 1 Hz, from rest to t/T = 0.6. 'x law' is the step over the law with "
+             f"A_BEAM = {A_BEAM} for every wall ({law:.3g} s, the law before A_BEAM_PASSIVE); 'auto' is "
+             f"`dt: auto` now (A_BEAM_PASSIVE = {A_BEAM_PASSIVE} where beam points are untethered).", "",
+             "| mechanism | step | dt (s) | status | reason | t/T at failure | steps |", "|---|---|---|---|---|---|---|"]
+    rows = [(c.sel(mechanism=m, dt=d), f"{float(d) / law:.2f} x law") for c in cubes[:1]
+            for m in c.mechanism.values for d in c.dt.values]
+    rows += [(cubes[1].sel(mechanism=m), "auto") for m in cubes[1].mechanism.values]
+    for c, label in sorted(rows, key=lambda r: str(r[0].mechanism.values)):
+        failed = str(c.status.values) != "ok"
+        dt = float(c.run_dt if "run_dt" in c else c.dt)   # the step taken (a swept dt renames it)
+        end = int(c.steps) * dt                           # t/T reached (f = 1 Hz)
+        lines.append(f"| {c.mechanism.values} | {label} | {dt:.3g} | {c.status.values} | "
+                     f"{c.reason.values} | {f'{end:.3f}' if failed else ''} | {int(c.steps)} |")
+    (ROOT / "docs" / "stability_long.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()
