@@ -7,8 +7,8 @@ docs/skips.md, docs/accuracy.png and results/bench/accuracy_<part>.nc.
 
 Parts:
   grid   3 mechanisms at Wo = 1, f = 1 Hz, grids 64 ... REF (dt auto)
-  fine   the REF point of the mechanisms whose default step diverges there,
-         at dt_safety 0.3 (fills those points of the grid ladder)
+  fine   neuromechanical at 512^2 and 600^2 rerun at the step the current
+         law takes there (their old-law runs diverged; fills the grid ladder)
   dt     3 mechanisms at 128^2, dt_safety 0.6 / 0.3 / 0.15, midpoint and euler
   wo     peristalsis and neuromechanical at Wo = 0.3 and 16, grids 64 ... 256
   skip   the "skip what a scene does not need" table at 128^2
@@ -55,11 +55,13 @@ def sweeps(ref: int, periods: float, grids=None):
                  "grid": {"fluid.wo": [0.3, 1.0], "fluid.advection": [True, False]},
                  # full box, or cropped to 5e-4 x 3.125e-4 m at the same h
                  "zip": [{"grid.ny": [128, 80], "grid.ly": [5.0e-4, 3.125e-4]}]},
-        # finest-grid runs redone at half the default dt_safety where the default diverged
-        # (the beam-limited regime of passive walls, docs/stability.md); used by the grid analysis
+        # the neuromechanical points that diverged with the old beam law (A_BEAM for every wall),
+        # rerun at the step `dt: auto` now takes there (0.3 x the old law: at 512^2 dt_safety 0.6
+        # under A_BEAM_PASSIVE; at 600^2 this job ran before that change, at dt_safety 0.3 under the
+        # old law: the same step). docs/stability.md, "Long runs"
         "fine": {"name": "fine", "scenes": {"mechanism": {"neuromechanical": SCENES["neuromechanical"]}},
-                 "set": {**common, "fluid.wo": 1.0, "time.dt_safety": 0.3},
-                 "zip": [{"grid.nx": [ref], "grid.ny": [ref]}]},
+                 "set": {**common, "fluid.wo": 1.0},
+                 "zip": [{"grid.nx": [512, 600], "grid.ny": [512, 600], "time.dt_safety": [0.6, 0.3]}]},
         # the always-on skip with a physical effect: elastic work only near the heart
         "elastic": {"name": "elastic", "scenes": {"mechanism": {k: SCENES[k] for k in ("peristalsis", "neuromechanical")}},
                     "set": {**common, "grid.nx": 128, "grid.ny": 128},
@@ -137,27 +139,21 @@ def main():
 
 def fill_diverged(grid, fine):
     """Grid-ladder points whose default-dt run diverged, taken from the
-    'fine' part (the same point at a smaller dt_safety) where that one is ok.
-    Their status becomes "ok (dt_safety X)"; the diverged run stays in its
-    job file."""
+    'fine' part (the same point rerun at a smaller step) where that one is
+    ok. Their status becomes "ok (rerun, dt ...)"; the diverged run stays in
+    its job file."""
     grid = grid.copy(deep=True)
     grid["status"] = grid.status.astype(object)
     for mech in fine.mechanism.values:
         for nx in fine.nx.values:
             f = fine.sel(mechanism=mech, nx=nx)
             at = dict(mechanism=mech, nx=nx)
-            if str(f.status.values) != "ok" or str(grid.status.sel(**at).values) == "ok":
+            if nx not in grid.nx.values or str(f.status.values) != "ok" or str(grid.status.sel(**at).values) == "ok":
                 continue
             for v in ("u_mean", "u_section", "wall_time", "steps", "dt", "job"):
                 grid[v].loc[at] = f[v].values
-            safety = yaml_value(str(fine.attrs["sweep"]), "time.dt_safety")
-            grid["status"].loc[at] = f"ok (dt_safety {safety})"
+            grid["status"].loc[at] = f"ok (rerun, dt {float(f.dt):.3g} s)"
     return grid
-
-
-def yaml_value(text, key):
-    import yaml
-    return yaml.safe_load(text)["set"][key]
 
 
 def keep_reference(spec, cube, args):
@@ -171,7 +167,7 @@ def keep_reference(spec, cube, args):
     for mech in cube.mechanism.values:
         c = cube.sel(mechanism=mech, nx=args.ref)
         status = str(c.status.values)
-        part = "fine" if "dt_safety" in status else "grid"
+        part = "fine" if "rerun" in status else "grid"
         if not status.startswith("ok"):
             kept.append(f"- {mech}: no reference at {args.ref}²: the run {status} ({str(c.reason.values)})")
             continue
@@ -185,7 +181,7 @@ def keep_reference(spec, cube, args):
         "# Reference runs\n\nThe finest runs of the grid ladder (docs/accuracy.md), Wo = 1, f = 1 Hz, "
         "every other setting from sweeps/scenes/<mechanism>.yaml. Made by\n\n"
         f"    {cmd}\n\n(the runs are its jobs under results/bench/accuracy/<part>/jobs/, copied here; part "
-        "`fine` reruns, at a smaller dt_safety, the finest points whose default step diverged).\n\n"
+        "`fine` reruns, at the step the current law takes, the points whose run diverged under the old beam law).\n\n"
         + "\n".join(kept) + "\n\nOpen one with `sweepib.io.read(path)`; `sweepib.io.scene_from_dataset(ds)` "
         "rebuilds its scene.\n")
 

@@ -121,7 +121,7 @@ class FluidSolver:
         """Solve and project the stage in Fourier space (in place in the
         forward transform's output), then transform back with ``out_plan``."""
         self._spectral_update(self._rhs_hat_r, self._u_hat_r, self.lamx, self.lamy, self.gx, self.gy,
-                           alpha, beta, gamma, delta, self._scale, store)
+                              alpha, beta, gamma, delta, self._scale, store)
         self._inverse(out_plan)
 
     # ---- state ---------------------------------------------------------------
