@@ -83,12 +83,17 @@ def analyse_grid(cube, periods, name):
     """Rows (mechanism, nx, wall, u_mean, err_mean, err_series) vs the finest grid."""
     rows = []
     sel = last_period(cube, periods)
-    nxs = cube.nx.values
     for mech in cube.mechanism.values:
         c = cube.sel(mechanism=mech)
-        done = [k for k in range(len(nxs)) if str(c.status.isel(nx=k).values).startswith("ok")]
+        all_nx = cube.nx.values
+        done = [k for k in range(len(all_nx)) if str(c.status.isel(nx=k).values).startswith("ok")]
+        for k in sorted(set(range(len(all_nx))) - set(done)):   # listed, without an error
+            x = c.isel(nx=k)
+            rows.append(dict(part=name, mechanism=str(mech), nx=int(all_nx[k]), wall=float(x.wall_time),
+                             u_mean=np.nan, err_mean=np.nan, err_abs=np.nan, err_series=np.nan,
+                             steps=int(x.steps), status=f"{x.status.values}: {x.reason.values}"))
         c = c.isel(nx=done)          # the reference is the finest finished grid
-        nxs = cube.nx.values[done]
+        nxs = all_nx[done]
         ref_u, ref_s = float(c.u_mean.isel(nx=-1)), c.u_section.isel(nx=-1).values[sel]
         h = 5e-4 / nxs
         errs = []
@@ -205,11 +210,11 @@ def report(cubes, args):
                   "| mechanism | grid | cells across d | steps | wall (s) | u_mean | error u_mean | abs. error (U) "
                   "| error u(t), last period | status |",
                   "|---|---|---|---|---|---|---|---|---|---|"]
-        for r in rows:
-            if r["nx"] > 0:
-                lines.append(f"| {r['mechanism']} | {r['nx']}² | {3.5e-5 / (5e-4 / r['nx']):.1f} | {r['steps']} | "
-                             f"{r['wall']:.0f} | {r['u_mean']:.4f} | {_fmt(r['err_mean'])} | {r['err_abs']:.4f} | "
-                             f"{_fmt(r['err_series'])} | {r['status']} |")
+        mechs = list(dict.fromkeys(r["mechanism"] for r in rows))
+        for r in sorted((r for r in rows if r["nx"] > 0), key=lambda r: (mechs.index(r["mechanism"]), r["nx"])):
+            lines.append(f"| {r['mechanism']} | {r['nx']}² | {3.5e-5 / (5e-4 / r['nx']):.1f} | {r['steps']} | "
+                         f"{r['wall']:.0f} | {_fmt(r['u_mean'], '{:.4f}')} | {_fmt(r['err_mean'])} | "
+                         f"{_fmt(r['err_abs'], '{:.4f}')} | {_fmt(r['err_series'])} | {r['status']} |")
         lines += ["", "| mechanism | observed order (u_mean, 3 finest) | Richardson u_mean | est. error of the reference |",
                   "|---|---|---|---|"]
         for r in rows:
@@ -289,7 +294,10 @@ def skips(cubes, args):
     decided = {
         "cropped box": "yes, in every preset (the loop fills 90 % x 40 % of the square box)",
         "no advection": "no: at Wo = 0.3 it is negligible but saves little; at Wo = 1 it moves u_mean by more than 1 %",
-        "elastic work only near the heart": "yes, always (tethers hold the rest of the walls)",
+        "elastic work only near the heart": "kept as the wall model, but not free: it moves u_mean by up to "
+                                            "5 % (where the heart wall's elastic chain ends) and saves no "
+                                            "measurable time; `structure.elastic_everywhere: true` is the "
+                                            "continuous-wall variant",
         "pressure/vorticity only on output steps": "yes, always",
         "no FHN outside neuromechanical": "yes, always",
     }

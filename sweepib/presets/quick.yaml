@@ -1,8 +1,9 @@
 # Preset "quick": a pipeline check, not a result (64 x 40, h = 7.8e-6 m: 4.5 cells across
 # the tube, 2 periods; ~10-30 s per run on one core).
-# Measured u_mean error at Wo = 1 against the finest run of the grid ladder
-# (384^2, docs/accuracy.md): peristalsis -42 %, neuromechanical -95 % (the
-# pericardial gap is 3 cells), impedance |du| = 0.003 U (its flow is ~0.001 U).
+# Measured u_mean error at Wo = 1 against the 600^2 reference (grid ladder,
+# docs/accuracy.md): peristalsis -39 %, neuromechanical -95 % (the
+# pericardial gap is 3 cells), impedance |du| = 0.003 U against its finest
+# run, 384^2 (its flow is ~0.001 U).
 # A preset is a mapping of dotted scene keys, applied on top of the base
 # scene and under the sweep's own `set:` and grid values.
 # Box cropped to 5e-4 x 3.125e-4 m around the loop (same h): 1.24-1.47x faster
