@@ -138,7 +138,7 @@ def main():
     if "grid" in cubes:
         from sweepib.sweep import gather
         cubes["grid"] = fill_diverged(cubes["grid"], io.read(gather(specs["fine"], results=OUT)))
-        keep_reference(specs["grid"], cubes["grid"], args)
+        keep_reference(cubes["grid"], args)
     report(cubes, args)
 
 
@@ -161,7 +161,7 @@ def fill_diverged(grid, fine):
     return grid
 
 
-def keep_reference(spec, cube, args):
+def keep_reference(cube, args):
     """Copy the grid ladder's finest runs (one per mechanism, where it is ok)
     into results/reference/ (kept in git) with the commands that made them."""
     import shutil
