@@ -358,8 +358,8 @@ def plot(rows, cubes):
     ax.axhline(0.05, color="k", ls=":", lw=0.8)
     ax.set_xlabel("wall time per run (s)")
     ax.set_ylabel("relative error of u_mean")
-    ax.set_title(f"run time against error (Wo = 1; labels: grid; reference {ref}²)\nwall times from a loaded "
-                 "2-core machine; impedance's flow is ~0.001 U", fontsize=9)
+    ax.set_title("run time against error (Wo = 1; labels: grid; reference: each mechanism's finest finished "
+                 "grid)\nwall times from a loaded 2-core machine; impedance's flow is ~0.001 U", fontsize=9)
     ax.legend()
     fig.tight_layout()
     fig.savefig(ROOT / "docs" / "accuracy.png", dpi=110)
