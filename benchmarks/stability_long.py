@@ -36,9 +36,10 @@ SCENES = {m: str(ROOT / "sweeps" / "scenes" / f"{m}.yaml") for m in ("peristalsi
 
 
 def tethered_law(nx: int, k_beam: float) -> float:
-    """The law's dt with A_BEAM for every wall (as before A_BEAM_PASSIVE), s."""
-    sc = sweepib.load_scene(SCENES["impedance"], **{"grid.nx": nx, "grid.ny": nx, "structure.k_beam": k_beam})
-    return stable_dt(sc.fluid.rho, sc.grid.h, Model(sc).k_eff * A_BEAM / A_BEAM_PASSIVE)
+    """The law's dt with A_BEAM for every wall (as before A_BEAM_PASSIVE), s:
+    that of peristalsis, whose walls are tethered throughout."""
+    sc = sweepib.load_scene(SCENES["peristalsis"], **{"grid.nx": nx, "grid.ny": nx, "structure.k_beam": k_beam})
+    return stable_dt(sc.fluid.rho, sc.grid.h, Model(sc).k_eff)
 
 
 def specs(nx: int, k_beam: float, law: float):

@@ -64,9 +64,11 @@ def scene(mech, n, threads):
         "grid.nx": n, "grid.ny": n, "solver.fft_threads": threads, "solver.fft_planner": "FFTW_MEASURE"})
 
 
-def warm_model(mech, n, threads, steps=20):
-    """A model a few steps from rest (compiled, a non-trivial flow)."""
-    m = Model(scene(mech, n, threads))
+def warm_model(mech, n, threads, over=None, steps=20):
+    """A model a few steps from rest (compiled, a non-trivial flow), with
+    optional dotted-key scene overrides."""
+    sc = scene(mech, n, threads)
+    m = Model(sc.replace(**over) if over else sc)
     for _ in range(steps):
         m.step()
     return m
@@ -196,17 +198,13 @@ def skip_speedups(grids=(128, 256)):
     out = []
     for mech in ("peristalsis", "neuromechanical"):
         for n in grids:
-            base = scene(mech, n, 1)
             m = warm_model(mech, n, 1)
             t0 = best_time(m.step, min_time=1.0)
             speedup = {}
             for label, how in SKIPS.items():
                 if isinstance(how, dict):
                     over = dict(how, **({"grid.ny": int(0.625 * n)} if "grid.ly" in how else {}))
-                    mv = Model(base.replace(**over))
-                    for _ in range(20):
-                        mv.step()
-                    t = best_time(mv.step, min_time=1.0)
+                    t = best_time(warm_model(mech, n, 1, over).step, min_time=1.0)
                     speedup[label] = t0 / t if label in ADOPTING else t / t0
                 elif how == "fields":
                     t = best_time(lambda: (m.step(), m.pressure(), m.fluid.vorticity()), min_time=1.0)

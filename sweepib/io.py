@@ -25,10 +25,10 @@ def _attrs(name, variables):
     return {"units": units, "long_name": long}
 
 
-def _dims(name, ndim, variables):
+def _dims(name, ndim, variables, leading=()):
     if name in variables:
         return variables[name][0]
-    return tuple(f"{name}_dim{i}" for i in range(ndim))
+    return tuple(leading) + tuple(f"{name}_dim{i}" for i in range(len(leading), ndim))
 
 
 def to_dataset(record) -> xr.Dataset:
@@ -42,8 +42,8 @@ def to_dataset(record) -> xr.Dataset:
     if "gap" in series:
         gap = series["gap"]
         series["gap_min"] = gap.min(axis=1) if gap.size else gap.reshape(0)
-    for name, arr in series.items():
-        data[name] = (_dims(name, arr.ndim, var), arr, _attrs(name, var))
+    for name, arr in series.items():   # an unregistered series still runs along time
+        data[name] = (_dims(name, arr.ndim, var, ("time",)), arr, _attrs(name, var))
     for name, (dims, arr, at) in record.coords.items():
         coords[name] = (dims, arr, at)
     for name, value in record.summary.items():

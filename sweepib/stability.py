@@ -34,8 +34,10 @@ A_BEAM = 1.1      # at ds = h / 2; re-measured after the wall-junction fix (docs
 # Walls with untethered beam points (impedance's passive section, the
 # neuromechanical heart): the 200-step probes miss a slow instability of
 # those walls that grows once they move, at t/T ~ 0.3. Long runs at 512^2,
-# 600^2 and its 256^2 equivalent diverged at 0.6 x the A_BEAM law and lasted
-# at 0.45 x (docs/stability_long.md); 2.5 puts `auto` at 0.4 x that law.
+# 600^2 and its 256^2 equivalent diverged at 0.6 x the A_BEAM law; the 256^2
+# case lasted at 0.45 x and 0.3 x, the 512^2/600^2 neuromechanical runs at
+# 0.3 x (docs/stability_long.md, docs/accuracy.md). 4 x A_BEAM puts `auto`
+# at 0.3 x that law.
 A_BEAM_PASSIVE = 4.4
 A_MUSCLE = 0.45   # an envelope, not a fit: see docs/stability.md
 
