@@ -9,12 +9,13 @@ Parts:
   grid   3 mechanisms at Wo = 1, f = 1 Hz, grids 64 ... REF (dt auto)
   fine   neuromechanical at 512^2 and 600^2 rerun at the step the current
          law takes there (their old-law runs diverged; fills the grid ladder)
+  fine-impedance  the same for impedance (dt auto under the current law)
   dt     3 mechanisms at 128^2, dt_safety 0.6 / 0.3 / 0.15, midpoint and euler
   wo     peristalsis and neuromechanical at Wo = 0.3 and 16, grids 64 ... 256
   skip   the "skip what a scene does not need" table at 128^2
   elastic  springs/beams round the whole walls against only near the heart, 128^2
 
-    .venv/bin/python benchmarks/accuracy.py [--parts grid fine dt wo skip elastic] [--ref 600] [--periods 2]
+    .venv/bin/python benchmarks/accuracy.py [--parts grid fine fine-impedance dt wo skip elastic] [--ref 600] [--periods 2]
 """
 from __future__ import annotations
 
@@ -35,6 +36,7 @@ OUT = ROOT / "results" / "bench" / "accuracy"
 
 
 GRIDS = (64, 96, 128, 192, 256, 384, 512, 600)
+FINE = ("fine", "fine-impedance")   # parts that rerun grid-ladder points which diverged under the old law
 
 
 def sweeps(ref: int, periods: float, grids=None):
@@ -62,6 +64,10 @@ def sweeps(ref: int, periods: float, grids=None):
         "fine": {"name": "fine", "scenes": {"mechanism": {"neuromechanical": SCENES["neuromechanical"]}},
                  "set": {**common, "fluid.wo": 1.0},
                  "zip": [{"grid.nx": [512, 600], "grid.ny": [512, 600], "time.dt_safety": [0.6, 0.3]}]},
+        # the impedance points that diverged with the old beam law, rerun with `dt: auto` as it is now
+        "fine-impedance": {"name": "fine-impedance", "scenes": {"mechanism": {"impedance": SCENES["impedance"]}},
+                           "set": {**common, "fluid.wo": 1.0},
+                           "zip": [{"grid.nx": [512, 600], "grid.ny": [512, 600]}]},
         # the always-on skip with a physical effect: elastic work only near the heart
         "elastic": {"name": "elastic", "scenes": {"mechanism": {k: SCENES[k] for k in ("peristalsis", "neuromechanical")}},
                     "set": {**common, "grid.nx": 128, "grid.ny": 128},
@@ -120,7 +126,7 @@ def analyse_grid(cube, periods, name):
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--parts", nargs="+", default=["grid", "fine", "dt", "wo", "skip", "elastic"])
+    ap.add_argument("--parts", nargs="+", default=["grid", "fine", "fine-impedance", "dt", "wo", "skip", "elastic"])
     ap.add_argument("--ref", type=int, default=600, help="finest grid of the grid ladder (the reference)")
     ap.add_argument("--grids", nargs="+", type=int, help=f"grid ladder (default: those of {GRIDS} up to --ref)")
     ap.add_argument("--periods", type=float, default=2)
@@ -131,13 +137,15 @@ def main():
     cubes = {}
     for part in args.parts:
         if not args.analyse_only:
-            run_sweep(specs[part], results=OUT, n_jobs=args.jobs)
+            # a fine part reruns points whose job, shared with the grid ladder, diverged under the old law
+            run_sweep(specs[part], results=OUT, n_jobs=args.jobs, retry_failed=part in FINE)
         from sweepib.sweep import gather, rehash
         rehash(specs[part], results=OUT)   # job files made before a scene key was added
         cubes[part] = io.read(gather(specs[part], results=OUT))
     if "grid" in cubes:
         from sweepib.sweep import gather
-        cubes["grid"] = fill_diverged(cubes["grid"], io.read(gather(specs["fine"], results=OUT)))
+        for part in FINE:
+            cubes["grid"] = fill_diverged(cubes["grid"], io.read(gather(specs[part], results=OUT)))
         keep_reference(cubes["grid"], args)
     report(cubes, args)
 
@@ -172,7 +180,7 @@ def keep_reference(cube, args):
     for mech in cube.mechanism.values:
         c = cube.sel(mechanism=mech, nx=args.ref)
         status = str(c.status.values)
-        part = "fine" if "rerun" in status else "grid"
+        part = ("fine" if mech == "neuromechanical" else f"fine-{mech}") if "rerun" in status else "grid"
         if not status.startswith("ok"):
             kept.append(f"- {mech}: no reference at {args.ref}²: the run {status} ({str(c.reason.values)})")
             continue
@@ -181,7 +189,7 @@ def keep_reference(cube, args):
         kept.append(f"- `{name}`: {args.ref} x {args.ref}, ds = h/2, dt {float(c.dt):.3g} s, "
                     f"{args.periods:g} periods from rest, status {status}, {float(c.wall_time) / 60:.0f} min on "
                     f"one core (part `{part}`, job {str(c.job.values)})")
-    cmd = f".venv/bin/python benchmarks/accuracy.py --parts fine grid --ref {args.ref} --periods {args.periods:g}"
+    cmd = f".venv/bin/python benchmarks/accuracy.py --parts {' '.join(FINE)} grid --ref {args.ref} --periods {args.periods:g}"
     (dest / "README.md").write_text(
         "# Reference runs\n\nThe finest runs of the grid ladder (docs/accuracy.md), Wo = 1, f = 1 Hz, "
         "every other setting from sweeps/scenes/<mechanism>.yaml. Made by\n\n"

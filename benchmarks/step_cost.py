@@ -164,19 +164,26 @@ class NumpyStep:
         return X + dt * Uh
 
 
-def allocations(model, steps=200):
-    """Bytes allocated per step (tracemalloc sees NumPy buffers) and the peak."""
+def _traced(model, steps):
+    """(net growth, peak) of traced memory over `steps` steps, bytes."""
     tracemalloc.start()
     snap0 = tracemalloc.take_snapshot()
     tracemalloc.reset_peak()
     for _ in range(steps):
         model.step()
-    cur, peak = tracemalloc.get_traced_memory()
-    snap1 = tracemalloc.take_snapshot()
+    peak = tracemalloc.get_traced_memory()[1]
+    stats = tracemalloc.take_snapshot().compare_to(snap0, "lineno")
     tracemalloc.stop()
-    stats = snap1.compare_to(snap0, "lineno")
-    grown = sum(max(s.size_diff, 0) for s in stats)
-    return peak, grown
+    return sum(max(s.size_diff, 0) for s in stats), peak
+
+
+def allocations(make, short=50, long=250):
+    """Bytes allocated per step and the largest transient, from the growth
+    over `short` and over `long` steps of two fresh models (tracemalloc's
+    own bookkeeping, the same in both, cancels; it sees NumPy buffers)."""
+    g_short, p_short = _traced(make(), short)
+    g_long, p_long = _traced(make(), long)
+    return max(p_short, p_long), max(g_long - g_short, 0) / (long - short)
 
 
 # "skip" -> how the step looks without it: scene overrides, or extra work per step
@@ -282,7 +289,7 @@ def main():
                     ref = NumpyStep(warm_model(mech, n, th))
                     row["numpy_step"] = best_time(ref.step, min_time=1.0, repeats=3)
                 if th == 1:
-                    row["alloc_peak"], row["alloc_grown"] = allocations(warm_model(mech, n, th))
+                    row["alloc_peak"], row["alloc_per_step"] = allocations(lambda: warm_model(mech, n, th))
                 rows.append(row)
                 print(f"{mech:16s} {n:4d}^2 threads={th}: step {step * 1e3:.3f} ms, floor {floor * 1e3:.3f} ms, "
                       f"ratio {step / floor:.2f}" + (f", numpy/ours {row['numpy_step'] / step:.1f}"
@@ -316,7 +323,7 @@ def write(rows, cold, warm, skips=()):
              "|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         npr = f"{r['numpy_step'] / r['step']:.1f}x" if "numpy_step" in r else "–"
-        al = f"{r['alloc_grown'] / 200:.0f} B (peak {r['alloc_peak'] / 1024:.0f} KiB)" if "alloc_peak" in r else "–"
+        al = f"{r['alloc_per_step']:.0f} B (peak {r['alloc_peak'] / 1024:.0f} KiB)" if "alloc_peak" in r else "–"
         lines.append(f"| {r['mechanism']} | {r['grid']}² | {r['threads']} | {r['points']} | {r['step'] * 1e3:.3f} | "
                      f"{r['floor'] * 1e3:.3f} | {r['step'] / r['floor']:.2f} | {npr} | {al} |")
     lines += ["", "## Breakdown (ms per step, single thread)", "",
@@ -340,8 +347,10 @@ def write(rows, cold, warm, skips=()):
                                       for k in SKIPS) + " |")
     lines += ["", f"Start-up of a run (fresh process, import + build a 128² neuromechanical model + one step): "
               f"cold (empty numba cache and FFTW wisdom) {cold:.1f} s, warm {warm:.1f} s.", "",
-              "`alloc per step` is the net growth of traced memory over 200 steps divided by 200 (tracemalloc "
-              "sees NumPy buffers); the peak is the largest transient inside those steps."]
+              "`alloc per step` is the growth of traced memory over 250 steps less that over 50 steps (two "
+              "fresh models; tracemalloc sees NumPy buffers, and its own fixed bookkeeping cancels), divided "
+              "by 200; the peak is the largest transient inside those steps. tests/test_simulation.py checks "
+              "the same at 64² for peristalsis and neuromechanical."]
     (ROOT / "docs").mkdir(exist_ok=True)
     perf = ROOT / "docs" / "performance.md"
     old = perf.read_text() if perf.exists() else ""

@@ -59,7 +59,7 @@ import math
 
 import numpy as np
 
-from sweepib.kernels.fhn import fhn_substeps_tracked, sample_linear
+from sweepib.kernels.fhn import credit_beats, fhn_substeps_tracked, sample_linear
 
 __all__ = [
     "FHNCable",
@@ -207,9 +207,12 @@ class FHNCable:
         self.last_activation = np.full(self.n_nodes, np.nan)
         self.n_activations = np.zeros(self.n_nodes, dtype=np.int64)
         self._count_before = np.zeros(self.n_nodes, dtype=np.int64)    # advance()'s scratch
-        self._new_activations = np.zeros(self.n_nodes, dtype=np.int64)
-        self._beat_times = []   # per beat: (n_nodes,) first activation time
-        self._beat_counts = []  # per beat: (n_nodes,) activations
+        # per beat (rows, grown by doubling; the first n_beats are used): first
+        # activation time and activations of each node. 16 rows hold the beats
+        # of any preset run, so the step loop never allocates for them.
+        self.n_beats = 0
+        self._beat_times = np.full((16, self.n_nodes), np.nan)
+        self._beat_counts = np.zeros((16, self.n_nodes), dtype=np.int64)
 
     # -- stimulus ---------------------------------------------------------
 
@@ -282,46 +285,33 @@ class FHNCable:
         self.t = t_end
         self.n_substeps = n_total
         self.n_substeps_total += n_total
-        new = np.subtract(self.n_activations, count_before, out=self._new_activations)
-        if new.any():
-            self._record_beats(np.flatnonzero(new), new)
+        self._record_beats()
 
-    def _record_beats(self, nodes, new):
+    def _record_beats(self):
         # A crossing belongs to the latest beat whose wave could already have
         # reached the node, so a slow wave still travelling when the next
         # stimulus fires is not credited to the next beat.
-        t_c = self.last_activation[nodes] - self._earliest_arrival[nodes]
-        if math.isfinite(self.stimulus_period):
-            beats = np.floor((t_c - self.first_stimulus) / self.stimulus_period).astype(int)
-        else:
-            beats = np.where(t_c >= self.first_stimulus, 0, -1)
-        for b in np.unique(beats):
-            if b < 0:
-                continue  # before the first stimulus (e.g. a seeded state)
-            while len(self._beat_times) <= b:
-                self._beat_times.append(np.full(self.n_nodes, np.nan))
-                self._beat_counts.append(np.zeros(self.n_nodes, dtype=np.int64))
-            sel = nodes[beats == b]
-            times = self._beat_times[b]
-            first = np.isnan(times[sel])
-            times[sel[first]] = self.last_activation[sel[first]]
-            self._beat_counts[b][sel] += new[sel]
+        args = (self.n_activations, self._count_before, self.last_activation, self._earliest_arrival,
+                self.first_stimulus, self.stimulus_period)
+        need = credit_beats(*args, self._beat_times, self._beat_counts)
+        if need > len(self._beat_times):
+            rows = max(need, 2 * len(self._beat_times)) - len(self._beat_times)
+            self._beat_times = np.vstack([self._beat_times, np.full((rows, self.n_nodes), np.nan)])
+            self._beat_counts = np.vstack([self._beat_counts, np.zeros((rows, self.n_nodes), np.int64)])
+            credit_beats(*args, self._beat_times, self._beat_counts)
+        self.n_beats = max(self.n_beats, need)
 
     # -- diagnostics ------------------------------------------------------
 
     @property
     def beat_activation_times(self):
         """(n_beats, n_nodes) float64, FHN time: first activation per beat, NaN if none."""
-        if not self._beat_times:
-            return np.empty((0, self.n_nodes))
-        return np.array(self._beat_times)
+        return self._beat_times[:self.n_beats].copy()
 
     @property
     def beat_activation_counts(self):
         """(n_beats, n_nodes) int64: upward threshold crossings per node per beat."""
-        if not self._beat_counts:
-            return np.empty((0, self.n_nodes), dtype=np.int64)
-        return np.array(self._beat_counts)
+        return self._beat_counts[:self.n_beats].copy()
 
     def v_at(self, s, out=None):
         """Potential interpolated linearly at cable positions s.

@@ -7,6 +7,8 @@ import pytest
 
 from sweepib.fhn import FHNCable, arrival_times, front_speed_bistable, front_speeds
 from sweepib.kernels.fhn import (
+    credit_beats,
+    credit_beats_reference,
     fhn_substeps,
     fhn_substeps_reference,
     fhn_substeps_tracked,
@@ -243,6 +245,41 @@ def test_periodic_beats_repeat():
     # SPEC §5 default: the far end is reached at 0.6-0.8 of the period.
     t_far = arrival_times(rel[0])[1] / cable.stimulus_period
     assert 0.6 <= t_far <= 0.8
+
+
+@pytest.mark.parametrize("period", [100.0, math.inf])
+def test_credit_beats_matches_reference_and_asks_for_rows(period):
+    rng = np.random.default_rng(3)
+    n = 200
+    before = rng.integers(0, 3, n)
+    cross = before + rng.integers(0, 3, n) * (rng.random(n) < 0.5)
+    t = rng.uniform(-50.0, 750.0, n)         # some before the first stimulus (t = 0)
+    earliest = rng.uniform(0.0, 40.0, n)
+    need_ref = int(np.max(np.where(cross > before, np.floor((t - earliest) / period) + 1, 0))) \
+        if math.isfinite(period) else 1
+    times, counts = np.full((2, n), np.nan), np.zeros((2, n), np.int64)
+    if need_ref > 2:   # too few rows: nothing written, the rows needed returned
+        assert credit_beats(cross, before, t, earliest, 0.0, period, times, counts) == need_ref
+        assert np.isnan(times).all() and not counts.any()
+    times, counts = np.full((need_ref, n), np.nan), np.zeros((need_ref, n), np.int64)
+    assert credit_beats(cross, before, t, earliest, 0.0, period, times, counts) == need_ref
+    ref_t, ref_c = credit_beats_reference(cross, before, t, earliest, 0.0, period, need_ref)
+    np.testing.assert_array_equal(times, ref_t)
+    np.testing.assert_array_equal(counts, ref_c)
+    assert counts.sum() == np.where(t - earliest >= 0, cross - before, 0).sum()
+    # a second crossing of a node in the same beat adds to the count, keeps the first time
+    again = cross + (cross > before)
+    credit_beats(again, cross, t + 1e-3, earliest, 0.0, period, times, counts)
+    np.testing.assert_array_equal(times, ref_t)
+
+
+def test_beat_tables_grow_past_their_first_rows():
+    cable = FHNCable(stimulus_period=200.0, length=400.0, n_nodes=201)   # short cable, fast beats
+    while cable.t < 20 * cable.stimulus_period:
+        cable.advance(1.0)
+    counts = cable.beat_activation_counts
+    assert cable.n_beats == len(counts) >= 17       # more beats than the 16 rows made at start
+    assert (counts.sum(axis=1) > 0).all()
 
 
 def test_spec_eps_does_not_propagate():

@@ -134,3 +134,36 @@ def test_early_stop_is_opt_in_and_recorded():
     p = ds.u_pulse.values
     assert abs(p[-1] - p[-2]) <= 0.2 * abs(p[-1])          # the stated tolerance held
     assert a["steps"] < a["steps_planned"]
+
+
+@pytest.mark.parametrize("mech", ["peristalsis", "neuromechanical"])
+def test_step_loop_allocates_nothing_that_grows(mech):
+    """No buffer is allocated per step: traced memory grows by the same
+    (tracemalloc's own) few hundred bytes over 50 and over 250 steps, and the
+    largest transient is far below one grid row of fields (64 x 64 x 8 B =
+    32 KiB) or one beat row of the FHN cable (8 KiB). The window includes
+    FHN activations, whose beat bookkeeping used to allocate."""
+    import tracemalloc
+
+    from sweepib.model import Model
+
+    def traced(steps):
+        m = Model(_scene(mech, **{"grid.nx": 64, "grid.ny": 64}))
+        for _ in range(20):
+            m.step()
+        before = m.mechanism.cable.n_activations.sum() if mech == "neuromechanical" else 0
+        tracemalloc.start()
+        snap = tracemalloc.take_snapshot()
+        tracemalloc.reset_peak()
+        for _ in range(steps):
+            m.step()
+        peak = tracemalloc.get_traced_memory()[1]
+        grown = sum(max(s.size_diff, 0) for s in tracemalloc.take_snapshot().compare_to(snap, "lineno"))
+        tracemalloc.stop()
+        if mech == "neuromechanical":
+            assert m.mechanism.cable.n_activations.sum() > before   # nodes activated meanwhile
+        return grown, peak
+
+    (g50, p50), (g250, p250) = traced(50), traced(250)
+    assert g250 - g50 < 200 * 8          # under 8 B per step for the 200 extra steps
+    assert max(p50, p250) < 4096

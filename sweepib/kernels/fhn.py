@@ -15,6 +15,8 @@ the tests compare against to round-off. The kernels take only arrays and
 scalars, write into caller-owned arrays and never allocate.
 """
 
+import math
+
 import numpy as np
 from numba import njit
 
@@ -22,6 +24,8 @@ __all__ = [
     "fhn_substeps",
     "fhn_substeps_tracked",
     "fhn_substeps_reference",
+    "credit_beats",
+    "credit_beats_reference",
     "sample_linear",
     "sample_linear_reference",
 ]
@@ -135,6 +139,67 @@ def fhn_substeps_reference(v, w, I, D, a, eps, gamma, dx, dt, n_sub,
         n_cross[up] += 1
         v, w = v_new, w_new
     return v, w, t_cross, n_cross
+
+
+def _beat_of(t_cross, earliest, first_stimulus, period):
+    # the latest beat whose wave could already have reached the node
+    t_c = t_cross - earliest
+    if math.isfinite(period):
+        return int(math.floor((t_c - first_stimulus) / period))
+    return 0 if t_c >= first_stimulus else -1
+
+
+_beat_of_jit = njit(cache=True, inline="always")(_beat_of)
+
+
+@njit(cache=True)
+def credit_beats(n_cross, n_before, t_cross, earliest, first_stimulus, period,
+                 beat_times, beat_counts):
+    """Credit the crossings made since ``n_before`` to their beats, in place.
+
+    A node whose count rose (``n_cross[i] > n_before[i]``) is credited to
+    beat ``b = floor((t_cross[i] - earliest[i] - first_stimulus) / period)``
+    (with an infinite period: beat 0 from ``first_stimulus`` on); ``b < 0``
+    (before the first stimulus) is ignored. ``beat_times[b, i]`` takes
+    ``t_cross[i]`` if it is still NaN, ``beat_counts[b, i]`` adds the new
+    crossings.
+
+    Returns the number of beat rows the crossings need (largest ``b`` + 1,
+    0 if none). If that exceeds ``beat_times.shape[0]`` nothing is written:
+    the caller grows the tables and calls again.
+    """
+    n = n_cross.shape[0]
+    need = 0
+    for i in range(n):
+        if n_cross[i] > n_before[i]:
+            b = _beat_of_jit(t_cross[i], earliest[i], first_stimulus, period)
+            if b + 1 > need:
+                need = b + 1
+    if need > beat_times.shape[0]:
+        return need
+    for i in range(n):
+        if n_cross[i] > n_before[i]:
+            b = _beat_of_jit(t_cross[i], earliest[i], first_stimulus, period)
+            if b < 0:
+                continue
+            if beat_times[b, i] != beat_times[b, i]:
+                beat_times[b, i] = t_cross[i]
+            beat_counts[b, i] += n_cross[i] - n_before[i]
+    return need
+
+
+def credit_beats_reference(n_cross, n_before, t_cross, earliest, first_stimulus, period, n_beats):
+    """Plain NumPy version of ``credit_beats`` on fresh (n_beats, n) tables
+    (NaN times, zero counts); returns them."""
+    times = np.full((n_beats, len(n_cross)), np.nan)
+    counts = np.zeros((n_beats, len(n_cross)), dtype=np.int64)
+    nodes = np.flatnonzero(n_cross > n_before)
+    beats = np.array([_beat_of(t_cross[i], earliest[i], first_stimulus, period) for i in nodes], dtype=int)
+    keep = beats >= 0
+    nodes, beats = nodes[keep], beats[keep]
+    times[beats, nodes] = t_cross[nodes]
+    counts[beats, nodes] += (n_cross - n_before)[nodes]
+    return times, counts
 
 
 @njit(cache=True)

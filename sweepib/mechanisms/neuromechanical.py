@@ -146,15 +146,18 @@ class Neuromechanical(Mechanism):
         c = self.cable
         return {k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in vars(c).items()
                 if k in ("v", "w", "t", "last_activation", "n_activations", "n_substeps",
-                         "n_substeps_total", "_beat_times", "_beat_counts")}
+                         "n_substeps_total", "n_beats", "_beat_times", "_beat_counts")}
 
     def set_state(self, state):
+        if isinstance(state.get("_beat_times"), list):   # checkpoints from before the beat tables
+            state = {**state, "n_beats": len(state["_beat_times"]),
+                     **{k: np.array(state[k]).reshape(-1, self.cable.n_nodes) for k in ("_beat_times", "_beat_counts")}}
         for k, v in state.items():
             cur = getattr(self.cable, k)
-            if isinstance(cur, np.ndarray):
+            if isinstance(cur, np.ndarray) and np.shape(v) == cur.shape:
                 cur[...] = v
-            else:
-                setattr(self.cable, k, v)
+            else:   # a scalar, or beat tables grown past their first size
+                setattr(self.cable, k, v.copy() if isinstance(v, np.ndarray) else v)
 
     def attrs(self):
         return {"fhn_substeps_total": int(self.cable.n_substeps_total),
