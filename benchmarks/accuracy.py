@@ -11,7 +11,7 @@ Parts:
          law takes there (their old-law runs diverged; fills the grid ladder)
   fine-impedance  the same for impedance (dt auto under the current law)
   dt     3 mechanisms at 128^2, dt_safety 0.6 / 0.3 / 0.15, midpoint and euler
-  wo     peristalsis and neuromechanical at Wo = 0.3 and 16, grids 64 ... 256
+  wo     peristalsis and neuromechanical at Wo = 0.3 and 16, grids 64 ... 384
   skip   the "skip what a scene does not need" table at 128^2
   elastic  springs/beams round the whole walls against only near the heart, 128^2
 
@@ -36,6 +36,7 @@ OUT = ROOT / "results" / "bench" / "accuracy"
 
 
 GRIDS = (64, 96, 128, 192, 256, 384, 512, 600)
+WO_GRIDS = [64, 96, 128, 256, 384]
 FINE = ("fine", "fine-impedance")   # parts that rerun grid-ladder points which diverged under the old law
 
 
@@ -51,7 +52,7 @@ def sweeps(ref: int, periods: float, grids=None):
                "exclude": [{"time.scheme": "euler", "time.dt_safety": 0.15}]},
         "wo": {"name": "wo", "scenes": {"mechanism": {k: SCENES[k] for k in ("peristalsis", "neuromechanical")}},
                "set": common, "grid": {"fluid.wo": [0.3, 16.0]},
-               "zip": [{"grid.nx": [64, 96, 128, 256], "grid.ny": [64, 96, 128, 256]}]},
+               "zip": [{"grid.nx": WO_GRIDS, "grid.ny": WO_GRIDS}]},
         "skip": {"name": "skip", "scenes": {"mechanism": {k: SCENES[k] for k in ("peristalsis", "neuromechanical")}},
                  "set": {**common, "grid.nx": 128},
                  "grid": {"fluid.wo": [0.3, 1.0], "fluid.advection": [True, False]},
@@ -97,7 +98,8 @@ def analyse_grid(cube, periods, name):
             x = c.isel(nx=k)
             rows.append(dict(part=name, mechanism=str(mech), nx=int(all_nx[k]), wall=float(x.wall_time),
                              u_mean=np.nan, err_mean=np.nan, err_abs=np.nan, err_series=np.nan,
-                             steps=int(x.steps), status=f"{x.status.values}: {x.reason.values}"))
+                             steps=int(x.steps) if np.isfinite(x.steps) else "–",   # "–": not run yet
+                             status=f"{x.status.values}: {x.reason.values}"))
         c = c.isel(nx=done)          # the reference is the finest finished grid
         nxs = all_nx[done]
         ref_u, ref_s = float(c.u_mean.isel(nx=-1)), c.u_section.isel(nx=-1).values[sel]
@@ -234,15 +236,19 @@ def report(cubes, args):
         lines += ["![error vs wall time](accuracy.png)", ""]
     if "wo" in cubes:
         c = cubes["wo"]
-        lines += ["## Womersley extremes (grid ladder, reference 256²)", "",
+        lines += [f"## Womersley extremes (grid ladder, reference {max(WO_GRIDS)}²)", "",
                   "| mechanism | Wo | grid | wall (s) | u_mean | error u_mean | error u(t) |", "|---|---|---|---|---|---|---|"]
+        fits = []
         for wo in c.wo.values:
-            rows = analyse_grid(c.sel(wo=wo), args.periods, "wo")
-            for r in rows:
+            for r in sorted(analyse_grid(c.sel(wo=wo), args.periods, "wo"), key=lambda r: (r["mechanism"], r["nx"])):
                 if r["nx"] > 0:
-                    lines.append(f"| {r['mechanism']} | {wo:g} | {r['nx']}² | {r['wall']:.0f} | {r['u_mean']:.4f} | "
-                                 f"{_fmt(r['err_mean'])} | {_fmt(r['err_series'])} |")
-        lines.append("")
+                    lines.append(f"| {r['mechanism']} | {wo:g} | {r['nx']}² | {_fmt(r['wall'], '{:.0f}')} | "
+                                 f"{_fmt(r['u_mean'], '{:.4f}')} | {_fmt(r['err_mean'])} | {_fmt(r['err_series'])} |")
+                else:
+                    fits.append(f"| {r['mechanism']} | {wo:g} | {_fmt(r['order'], '{:.2f}')} | "
+                                f"{_fmt(r['richardson'], '{:.4f}')} | {_fmt(r['ref_err_est'])} |")
+        lines += ["", "| mechanism | Wo | observed order (u_mean, 3 finest) | Richardson u_mean | est. error of the reference |",
+                  "|---|---|---|---|---|"] + fits + [""]
     if "dt" in cubes:
         c = cubes["dt"]
         sel = last_period(c, args.periods)
