@@ -4,6 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import signatures as sig
+from .stencil import PointStencil
 
 
 def section_geometry(scene, which: str, n: int):
@@ -39,14 +40,15 @@ class Probe:
         self.P, self.tangent = section_geometry(scene, scene.outputs.section,
                                                 scene.outputs.section_points)
         self._UP = np.zeros_like(self.P)
+        self._at_P = PointStencil(model.grid, len(self.P)).at(self.P)   # fixed points: once
         st, sp = model.structure, scene.structure
         self.C = np.column_stack([st.X0[st.heart_bottom, 0],
                                   np.full(len(st.heart_bottom), -sp.r_outer + 0.5 * sp.diameter)])
         self._UC = np.zeros_like(self.C)
+        self._at_C = PointStencil(model.grid, len(self.C)).at(self.C)
 
     def u_section(self) -> float:
-        m = self.model
-        m.interpolate(self.P, m.fluid.u, self._UP)
+        self._at_P.interpolate(self.model.fluid.u, self._UP)
         return float((self._UP @ self.tangent).mean() / self.U)
 
     def gap(self) -> np.ndarray:
@@ -55,8 +57,7 @@ class Probe:
 
     def centreline_speed(self) -> float:
         """max |axial velocity| / U on the heart section's centreline."""
-        m = self.model
-        m.interpolate(self.C, m.fluid.u, self._UC)
+        self._at_C.interpolate(self.model.fluid.u, self._UC)
         return float(np.abs(self._UC[:, 0]).max() / self.U)
 
     def tether(self) -> float:

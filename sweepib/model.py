@@ -6,7 +6,6 @@ import numpy as np
 from .fluid import FluidSolver
 from .forces import BeamForce, SpringForce, TargetForce
 from .grid import Grid
-from .kernels.delta import interpolate
 from .mechanisms import get_mechanism
 from .stability import choose_dt, effective_stiffness
 from .stencil import PointStencil
@@ -78,11 +77,6 @@ class Model:
             st.spread(F, w, rhs)
         return forcing
 
-    def interpolate(self, X, u, out) -> np.ndarray:
-        g = self.grid
-        interpolate(X, u, g.x0, g.y0, g.h, out)
-        return out
-
     # ---- the step -----------------------------------------------------------
     def step(self) -> None:
         """Advance fluid, structure and tracers from t to t + dt."""
@@ -97,7 +91,9 @@ class Model:
         dt, fl = self.dt, self.fluid
         tracers = self.tracers is not None
         if tracers:
-            P_half = self.tracers + 0.5 * dt * self.interpolate(self.tracers, fl.u, self._UT)
+            P_half = np.multiply(self._at_tr.at(self.tracers).interpolate(fl.u, self._UT), 0.5 * dt,
+                                 out=self._P_half)
+            P_half += self.tracers
         self._at_X.at(self.X).interpolate(fl.u, self.U)
         np.multiply(self.U, 0.5 * dt, out=self.X_half)
         self.X_half += self.X
@@ -106,7 +102,7 @@ class Model:
         fl.half_step(dt, self._force_half)
         self._at_half.interpolate(fl.u_half, self.U_half)
         if tracers:
-            self.tracers += dt * self.interpolate(P_half, fl.u_half, self._UT)
+            self.tracers += np.multiply(self._at_tr.at(P_half).interpolate(fl.u_half, self._UT), dt, out=self._UT)
         fl.full_step(dt, self._force_half)
         self.X += np.multiply(self.U_half, dt, out=self._dX)
 
@@ -114,7 +110,7 @@ class Model:
         dt, fl = self.dt, self.fluid
         self._at_X.at(self.X).interpolate(fl.u, self.U_half)
         if self.tracers is not None:
-            self.tracers += dt * self.interpolate(self.tracers, fl.u, self._UT)
+            self.tracers += np.multiply(self._at_tr.at(self.tracers).interpolate(fl.u, self._UT), dt, out=self._UT)
         self.compute_forces(self.X, self.t)
         fl.euler_step(dt, self._force_now)
         self.X += np.multiply(self.U_half, dt, out=self._dX)
@@ -130,3 +126,5 @@ class Model:
         """Start passive tracers at P (n_tr, 2), m."""
         self.tracers = np.array(P, float)
         self._UT = np.zeros_like(self.tracers)
+        self._P_half = np.zeros_like(self.tracers)
+        self._at_tr = PointStencil(self.grid, len(self.tracers))

@@ -136,19 +136,21 @@ def test_early_stop_is_opt_in_and_recorded():
     assert a["steps"] < a["steps_planned"]
 
 
-@pytest.mark.parametrize("mech", ["peristalsis", "neuromechanical"])
-def test_step_loop_allocates_nothing_that_grows(mech):
+@pytest.mark.parametrize("mech, tracers", [("peristalsis", True), ("neuromechanical", False)])
+def test_step_loop_allocates_nothing_that_grows(mech, tracers):
     """No buffer is allocated per step: traced memory grows by the same
     (tracemalloc's own) few hundred bytes over 50 and over 250 steps, and the
     largest transient is far below one grid row of fields (64 x 64 x 8 B =
     32 KiB) or one beat row of the FHN cable (8 KiB). The window includes
-    FHN activations, whose beat bookkeeping used to allocate."""
+    FHN activations, whose beat bookkeeping used to allocate, and tracers."""
     import tracemalloc
 
     from sweepib.model import Model
 
     def traced(steps):
         m = Model(_scene(mech, **{"grid.nx": 64, "grid.ny": 64}))
+        if tracers:
+            m.add_tracers(m.X[::10] + [0.0, 1e-6])
         for _ in range(20):
             m.step()
         before = m.mechanism.cable.n_activations.sum() if mech == "neuromechanical" else 0
