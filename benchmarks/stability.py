@@ -175,16 +175,15 @@ class Prober:
         mech = m.mechanism
         self.k_active = float(mech.muscle.k.max()) if hasattr(mech, "muscle") else 0.0
         self.t0 = m.t
-        self.state = (m.fluid.u.copy(), m.fluid.u_hat.copy(), m.X.copy(), copy.deepcopy(mech.state()))
+        self.state = (m.fluid.u.copy(), m.X.copy(), copy.deepcopy(mech.state()))
         self.steps = 0
 
     def run(self, dt: float, n: int, span: float = 0.0):
         """(steps to failure or None, reason) after max(n steps, span periods) at dt from the start state."""
         n = max(n, math.ceil(span * self.scene.period / dt))
         m = self.m
-        u, u_hat, X, mech_state = self.state
+        u, X, mech_state = self.state
         m.fluid.u[...] = u
-        m.fluid.u_hat[...] = u_hat
         m.X[...] = X
         m.mechanism.set_state(copy.deepcopy(mech_state))
         m.dt = dt

@@ -6,7 +6,7 @@ For each grid and thread count, one process times, side by side:
 * the floor: the real 2D FFTs the two-stage scheme needs (4 forward +
   4 inverse per step), executed with the solver's own pyFFTW plans;
 * each piece of the step (interpolation, forces + mechanism, spreading,
-  advection rhs, Fourier update, FFTs) called exactly as the step calls it;
+  stage rhs, Fourier solve, FFTs) called exactly as the step calls it;
 * a straightforward NumPy implementation of the same step (vectorised
   spreading/interpolation with np.add.at / fancy indexing, numpy.fft);
 * allocations inside the step loop (tracemalloc over many steps);
@@ -85,14 +85,13 @@ def breakdown(model):
     parts["interpolate (x2)"] = 2 * best_time(lambda: st.interpolate(fl.u, m.U))
     parts["forces + mechanism"] = best_time(lambda: m.compute_forces(m.X_half, m.t))
     parts["spread (x2)"] = 2 * best_time(lambda: st.spread(m.F, m._w, fl._rhs))
-    parts["advection rhs (x2)"] = 2 * best_time(
-        lambda: kf.advection_rhs(fl.u, fl.rho, g.h, fl.advection, fl._rhs))
-    a = fl.rho / m.dt
-    # in place on the transform's output, as in the step (repeated calls
-    # converge to a fixed point, so the timing sees normal numbers)
-    parts["Fourier update (x2)"] = 2 * best_time(lambda: kf.spectral_update(
-        fl._rhs_hat_r, fl._u_hat_r, fl.lamx, fl.lamy, fl.gx, fl.gy,
-        a, 0.5 * fl.mu, a, 0.5 * fl.mu, fl._scale, False))
+    parts["stage rhs (x2)"] = 2 * best_time(lambda: kf.stage_rhs(
+        fl.u_half, fl.u, fl.rho, g.h, fl.advection, fl.rho / m.dt, 0.5 * fl.mu, fl._rhs))
+    # in place on the transform's output, as in the step; gamma = scale = 1,
+    # delta = 0 (the same arithmetic) make it a projection, so repeated calls
+    # keep the data at a fixed point instead of shrinking it to subnormals
+    parts["Fourier solve (x2)"] = 2 * best_time(lambda: kf.spectral_solve(
+        fl._rhs_hat_r, fl.lamx, fl.lamy, fl.gx, fl.gy, 1.0, 0.0, 1.0))
     fwd = best_time(fl._fwd.execute)
     inv = best_time(fl._inv.execute)
     parts["FFT forward (2 x 2 real)"] = 2 * fwd

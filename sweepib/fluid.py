@@ -3,7 +3,10 @@
     rho (u_t + N(u)) = -grad p + mu lap u + f,   div u = 0
 
 Viscosity is implicit in Fourier space, advection explicit, and the
-projection exact for the central-difference divergence. The solver owns its
+projection exact for the central-difference divergence. A stage builds its
+whole explicit part in real space (``alpha u + beta L_h u + f - rho N``, one
+kernel pass), transforms it, solves and projects mode by mode, and
+transforms back: the state is u alone, no stored spectrum. The solver owns its
 aligned pyFFTW buffers and plans (built once, FFTW wisdom reused across
 runs); one step of either scheme costs exactly its forward/inverse real
 transforms of the (2, ny, nx) velocity plus O(N) kernels.
@@ -94,9 +97,7 @@ class FluidSolver:
         self.f = pyfftw.zeros_aligned(real, dtype="float64")
         self._rhs = pyfftw.zeros_aligned(real, dtype="float64")
         self._rhs_hat = pyfftw.zeros_aligned(cplx, dtype="complex128")
-        self.u_hat = np.zeros(cplx, dtype="complex128")  # FFT(u), unnormalised
-        self._rhs_hat_r = self._rhs_hat.view(np.float64)  # real views for the update kernel
-        self._u_hat_r = self.u_hat.view(np.float64)
+        self._rhs_hat_r = self._rhs_hat.view(np.float64)  # real view for the solve kernel
         with _WISDOM_LOCK:
             _load_wisdom()
             flags = (planner, "FFTW_DESTROY_INPUT")
@@ -111,26 +112,25 @@ class FluidSolver:
         self._scale = 1.0 / (nx * ny)
         if threads > 1:   # the grid kernels share the run's threads with FFTW
             numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
-            self._spectral_update, self._advection_rhs = kf.spectral_update_parallel, kf.advection_rhs_parallel
+            self._solve, self._stage_rhs = kf.spectral_solve_parallel, kf.stage_rhs_parallel
         else:
-            self._spectral_update, self._advection_rhs = kf.spectral_update, kf.advection_rhs
+            self._solve, self._stage_rhs = kf.spectral_solve, kf.stage_rhs
         self.gx, self.gy, self.lamx, self.lamy = grid.symbols()
         self.fft_count = [0, 0]  # forward, inverse (for the benchmarks)
 
-    def _update(self, alpha, beta, gamma, delta, store, out_plan):
-        """Solve and project the stage in Fourier space (in place in the
-        forward transform's output), then transform back with ``out_plan``."""
-        self._spectral_update(self._rhs_hat_r, self._u_hat_r, self.lamx, self.lamy, self.gx, self.gy,
-                              alpha, beta, gamma, delta, self._scale, store)
+    def _solve_stage(self, gamma, delta, out_plan):
+        """Transform the stage's rhs, solve (gamma - delta L_h) w = rhs and
+        project in Fourier space (in place in the transform's output), then
+        transform back with ``out_plan``."""
+        self._forward()
+        self._solve(self._rhs_hat_r, self.lamx, self.lamy, self.gx, self.gy, gamma, delta, self._scale)
         self._inverse(out_plan)
 
     # ---- state ---------------------------------------------------------------
     def set_velocity(self, u: np.ndarray) -> None:
         """Set u (2, ny, nx), projecting it to be discretely divergence-free."""
         self._rhs[...] = u
-        self._forward()
-        self.u_hat[...] = 0.0  # A = 0 below: only r_hat (= FFT(u)) is projected and stored
-        self._update(0.0, 0.0, 1.0, 0.0, True, self._inv)
+        self._solve_stage(1.0, 0.0, self._inv)
 
     # ---- transforms ----------------------------------------------------------
     def _forward(self):
@@ -142,9 +142,9 @@ class FluidSolver:
         self.fft_count[1] += 2
 
     # ---- stages ----------------------------------------------------------------
-    def _rhs_of(self, u, forcing) -> None:
-        """self._rhs <- f - rho N(u)."""
-        self._advection_rhs(u, self.rho, self.grid.h, self.advection, self._rhs)
+    def _rhs_of(self, ua, forcing, u=None, alpha=0.0, beta=0.0) -> None:
+        """self._rhs <- alpha u + beta L_h u + f - rho N(ua)."""
+        self._stage_rhs(ua, ua if u is None else u, self.rho, self.grid.h, self.advection, alpha, beta, self._rhs)
         if forcing is None:
             self._rhs += self.f
         else:
@@ -152,25 +152,22 @@ class FluidSolver:
 
     def half_step(self, dt: float, forcing=None) -> None:
         """u_half = velocity at t + dt/2 (backward Euler over dt/2) from u."""
-        self._rhs_of(self.u, forcing)
-        self._forward()
         a = 2.0 * self.rho / dt
-        self._update(a, 0.0, a, self.mu, False, self._inv_half)
+        self._rhs_of(self.u, forcing, alpha=a)
+        self._solve_stage(a, self.mu, self._inv_half)
 
     def full_step(self, dt: float, forcing=None) -> None:
         """u <- velocity at t + dt: Crank-Nicolson viscosity, advection at u_half."""
-        self._rhs_of(self.u_half, forcing)
-        self._forward()
         a, m = self.rho / dt, 0.5 * self.mu
-        self._update(a, m, a, m, True, self._inv)
+        self._rhs_of(self.u_half, forcing, u=self.u, alpha=a, beta=m)
+        self._solve_stage(a, m, self._inv)
 
     def euler_step(self, dt: float, forcing=None) -> None:
         """u <- velocity at t + dt, first order: backward-Euler viscosity,
         advection and force at t."""
-        self._rhs_of(self.u, forcing)
-        self._forward()
         a = self.rho / dt
-        self._update(a, 0.0, a, self.mu, True, self._inv)
+        self._rhs_of(self.u, forcing, alpha=a)
+        self._solve_stage(a, self.mu, self._inv)
 
     # ---- derived fields (output steps only) -----------------------------------
     def vorticity(self) -> np.ndarray:

@@ -169,7 +169,7 @@ class Simulation:
         """Write everything needed to continue this run bit for bit (atomic)."""
         m = self.model
         state = dict(scene=self.scene.to_yaml(), step=m.step_count,
-                     X=m.X, u=m.fluid.u, u_hat=m.fluid.u_hat, tracers=m.tracers,
+                     X=m.X, u=m.fluid.u, tracers=m.tracers,
                      fft_count=list(m.fluid.fft_count), mechanism=m.mechanism.state(),
                      record=(self.record.series, self.record.snapshots))
         path = Path(path)
@@ -192,7 +192,6 @@ class Simulation:
         m = sim.model
         m.X[...] = state["X"]
         m.fluid.u[...] = state["u"]
-        m.fluid.u_hat[...] = state["u_hat"]
         m.fluid.fft_count[:] = state["fft_count"]
         if state["tracers"] is not None:
             m.add_tracers(state["tracers"])

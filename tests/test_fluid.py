@@ -98,10 +98,14 @@ def test_kernels_match_reference(shape):
     rng = np.random.default_rng(5)
     ny, nx = shape
     u = rng.normal(size=(2, ny, nx))
+    ua = rng.normal(size=(2, ny, nx))
     out = np.empty_like(u)
-    kf.advection_rhs(u, 2.0, 0.3, True, out)
-    assert np.allclose(out, kf.advection_rhs_reference(u, 2.0, 0.3), rtol=1e-12, atol=1e-12)
-    kf.advection_rhs(u, 2.0, 0.3, False, out)
+    for adv in (True, False):
+        for alpha, beta in ((0.0, 0.0), (3.0, 0.0), (3.0, 0.2)):
+            kf.stage_rhs(ua, u, 2.0, 0.3, adv, alpha, beta, out)
+            ref = kf.stage_rhs_reference(ua, u, 2.0, 0.3, adv, alpha, beta)
+            assert np.allclose(out, ref, rtol=1e-12, atol=1e-12), (adv, alpha, beta)
+    kf.stage_rhs(u, u, 2.0, 0.3, False, 0.0, 0.0, out)
     assert not out.any()
     w = np.empty((ny, nx))
     kf.vorticity(u, 0.3, w)
@@ -110,17 +114,27 @@ def test_kernels_match_reference(shape):
     gx, gy, lx, ly = g.symbols()
     nk = nx // 2 + 1
     r = rng.normal(size=(2, ny, nk)) + 1j * rng.normal(size=(2, ny, nk))
-    uh = rng.normal(size=(2, ny, nk)) + 1j * rng.normal(size=(2, ny, nk))
-    ref = kf.spectral_update_reference(r, uh, gx, gy, lx, ly, 3.0, 0.2, 3.0, 0.2)
-    o, uh2 = r.copy(), uh.copy()
-    kf.spectral_update(o.view(np.float64), uh2.view(np.float64), lx, ly, gx, gy,
-                       3.0, 0.2, 3.0, 0.2, 0.5, True)
-    assert np.allclose(uh2, ref, rtol=1e-12, atol=1e-12)
+    ref = kf.spectral_solve_reference(r, gx, gy, lx, ly, 3.0, 0.2)
+    o = r.copy()
+    kf.spectral_solve(o.view(np.float64), lx, ly, gx, gy, 3.0, 0.2, 0.5)
     assert np.allclose(o, 0.5 * ref, rtol=1e-12, atol=1e-12)
-    o, uh3 = r.copy(), uh.copy()
-    kf.spectral_update(o.view(np.float64), uh3.view(np.float64), lx, ly, gx, gy,
-                       3.0, 0.2, 3.0, 0.2, 0.5, False)
-    assert np.array_equal(uh3, uh) and np.allclose(o, 0.5 * ref, rtol=1e-12, atol=1e-12)
+
+
+def test_stage_laplacian_has_the_solve_symbol():
+    """The explicit Laplacian of a stage's rhs and the implicit one of its
+    solve must be the same operator (symbol lam), or Crank-Nicolson would not
+    be: L_h of a Fourier mode is lam times the mode, to round-off."""
+    ny, nx = 12, 20
+    g = Grid(nx, ny, nx * 0.3, ny * 0.3)
+    x, y = g.coords()
+    gx, gy, lx, ly = g.symbols()
+    u = np.zeros((2, ny, nx))
+    out = np.empty_like(u)
+    for kx, ky in ((1, 0), (3, 2), (7, 5)):
+        mode = np.cos(2 * np.pi * kx * (x[None, :] - x[0]) / g.lx + 2 * np.pi * ky * (y[:, None] - y[0]) / g.ly)
+        u[0] = u[1] = mode
+        kf.stage_rhs(u, u, 1.0, g.h, False, 0.0, 1.0, out)
+        assert np.allclose(out, (lx[kx] + ly[ky]) * u, rtol=0, atol=1e-9 * abs(lx[kx] + ly[ky]))
 
 
 def test_max_speed_sees_nan():
@@ -152,16 +166,15 @@ def test_row_parallel_kernels_match_the_serial_ones_exactly():
     ny, nx = 24, 20
     u = rng.normal(size=(2, ny, nx))
     a, b = np.empty_like(u), np.empty_like(u)
-    kf.advection_rhs(u, 2.0, 0.3, True, a)
-    kf.advection_rhs_parallel(u, 2.0, 0.3, True, b)
+    kf.stage_rhs(u[::-1].copy(), u, 2.0, 0.3, True, 3.0, 0.2, a)
+    kf.stage_rhs_parallel(u[::-1].copy(), u, 2.0, 0.3, True, 3.0, 0.2, b)
     assert np.array_equal(a, b)
     gx, gy, lx, ly = Grid(nx, ny, nx * 0.3, ny * 0.3).symbols()
     nk = nx // 2 + 1
     r = rng.normal(size=(2, ny, nk)) + 1j * rng.normal(size=(2, ny, nk))
-    uh = rng.normal(size=(2, ny, nk)) + 1j * rng.normal(size=(2, ny, nk))
     outs = []
-    for kernel in (kf.spectral_update, kf.spectral_update_parallel):
-        o, w = r.copy(), uh.copy()
-        kernel(o.view(np.float64), w.view(np.float64), lx, ly, gx, gy, 3.0, 0.2, 3.0, 0.2, 0.5, True)
-        outs.append((o, w))
-    assert np.array_equal(outs[0][0], outs[1][0]) and np.array_equal(outs[0][1], outs[1][1])
+    for kernel in (kf.spectral_solve, kf.spectral_solve_parallel):
+        o = r.copy()
+        kernel(o.view(np.float64), lx, ly, gx, gy, 3.0, 0.2, 0.5)
+        outs.append(o)
+    assert np.array_equal(outs[0], outs[1])

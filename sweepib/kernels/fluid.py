@@ -1,4 +1,4 @@
-"""Fluid kernels: real-space right-hand side and the Fourier-space update.
+"""Fluid kernels: a stage's real-space right-hand side and its Fourier-space solve.
 
 Discrete operators are Peskin's central differences: D0 for gradient and
 divergence (Fourier symbol i g / h with g = sin(k h)), the 5-point Laplacian
@@ -26,73 +26,83 @@ def _advection_at(u, out, s, j, jp, jm, i, ip, im):
         out[c, j, i] = -s * adv
 
 
-def _advection_rhs(u, rho, h, with_advection, out):
-    """out = -rho N(u); fields (2, ny, nx), periodic (zero without advection).
+def _stage_rhs(ua, u, rho, h, with_advection, alpha, beta, out):
+    """out = alpha u + beta L_h u - rho N(ua); fields (2, ny, nx), periodic.
 
-    The wrap-around columns are done apart from the interior, so the
-    interior loop has no index tests (1.15-1.35x faster).
+    The whole explicit part of a stage in one pass, so the Fourier update
+    needs only the transform of ``out`` (no stored FFT(u): two fewer
+    mode-sized streams per stage, docs/performance.md). ``ua`` may be ``u``;
+    ``beta = 0`` skips the Laplacian, ``with_advection = False`` the
+    nonlinear term. The wrap-around columns are done apart from the
+    interior, so the interior loops have no index tests.
     """
     ny, nx = u.shape[1], u.shape[2]
-    if not with_advection:
-        out[...] = 0.0
-        return
     s = rho * 0.25 / h  # 1/2 (skew form) * 1/(2h) (central difference)
+    b = beta / (h * h)
     for j in prange(ny):
         jp = j + 1 if j < ny - 1 else 0
         jm = j - 1 if j > 0 else ny - 1
-        _advection_at(u, out, s, j, jp, jm, 0, 1, nx - 1)
-        for i in range(1, nx - 1):
-            _advection_at(u, out, s, j, jp, jm, i, i + 1, i - 1)
-        _advection_at(u, out, s, j, jp, jm, nx - 1, 0, nx - 2)
+        if with_advection:
+            _advection_at(ua, out, s, j, jp, jm, 0, 1, nx - 1)
+            for i in range(1, nx - 1):
+                _advection_at(ua, out, s, j, jp, jm, i, i + 1, i - 1)
+            _advection_at(ua, out, s, j, jp, jm, nx - 1, 0, nx - 2)
+        else:
+            for c in range(2):
+                for i in range(nx):
+                    out[c, j, i] = 0.0
+        for c in range(2):
+            if b != 0.0:
+                out[c, j, 0] += alpha * u[c, j, 0] + b * (
+                    u[c, j, 1] + u[c, j, nx - 1] + u[c, jp, 0] + u[c, jm, 0] - 4.0 * u[c, j, 0])
+                for i in range(1, nx - 1):
+                    out[c, j, i] += alpha * u[c, j, i] + b * (
+                        u[c, j, i + 1] + u[c, j, i - 1] + u[c, jp, i] + u[c, jm, i] - 4.0 * u[c, j, i])
+                out[c, j, nx - 1] += alpha * u[c, j, nx - 1] + b * (
+                    u[c, j, 0] + u[c, j, nx - 2] + u[c, jp, nx - 1] + u[c, jm, nx - 1] - 4.0 * u[c, j, nx - 1])
+            elif alpha != 0.0:
+                for i in range(nx):
+                    out[c, j, i] += alpha * u[c, j, i]
 
 
-def _spectral_update(r, u, lamx, lamy, gx, gy, alpha, beta, gamma, delta, scale, store):
+def _spectral_solve(r, lamx, lamy, gx, gy, gamma, delta, scale):
     """Helmholtz solve and exact discrete projection, mode by mode, in place.
 
-    With lam = lamx[i] + lamy[j] (the Laplacian symbol),
-    w = ((alpha + beta lam) u_hat + r_hat) / (gamma - delta lam), then
-    w -= g (g . w) / |g|^2 (nothing where g = 0). Overwrites r_hat with
-    scale * w (the inverse FFT's input, which FFTW destroys) and, if
-    ``store``, u_hat with w.
+    With lam = lamx[i] + lamy[j] (the Laplacian symbol), w = r_hat /
+    (gamma - delta lam), then w -= g (g . w) / |g|^2 (nothing where g = 0);
+    r_hat is overwritten with scale * w (the inverse FFT's input, which FFTW
+    destroys).
 
-    r, u are float64 views of the (2, ny, nx//2 + 1) complex arrays, shape
+    r is the float64 view of the (2, ny, nx//2 + 1) complex array, shape
     (2, ny, 2 (nx//2 + 1)), so each mode's real and imaginary parts are
     handled by the same real factors. The factors are recomputed from the
     1-D symbols rather than read from (ny, nx//2+1) tables: the update is
-    memory-bound, and three fewer mode-sized streams make it 1.4-1.6x
-    faster (docs/performance.md).
+    memory-bound, and fewer mode-sized streams make it faster.
     """
     ny, nk = r.shape[1], r.shape[2] // 2
     for j in prange(ny):
         g2 = gy[j]
         ly = lamy[j]
         for i in range(nk):
-            lam = lamx[i] + ly
-            b = 1.0 / (gamma - delta * lam)
-            a = (alpha + beta * lam) * b
+            b = scale / (gamma - delta * (lamx[i] + ly))
             g1 = gx[i]
             gg = g1 * g1 + g2 * g2
             inv_gg = 1.0 / gg if gg > 0.0 else 0.0
             for q in range(2):
                 k = 2 * i + q
-                wx = a * u[0, j, k] + b * r[0, j, k]
-                wy = a * u[1, j, k] + b * r[1, j, k]
+                wx = b * r[0, j, k]
+                wy = b * r[1, j, k]
                 proj = (g1 * wx + g2 * wy) * inv_gg
-                wx -= g1 * proj
-                wy -= g2 * proj
-                r[0, j, k] = scale * wx
-                r[1, j, k] = scale * wy
-                if store:
-                    u[0, j, k] = wx
-                    u[1, j, k] = wy
+                r[0, j, k] = wx - g1 * proj
+                r[1, j, k] = wy - g2 * proj
 
 
 # Each kernel twice: serial (prange runs as range), and row-parallel for a
 # run that asks for more than one thread (same results: no reductions).
-advection_rhs = njit(cache=True)(_advection_rhs)
-advection_rhs_parallel = njit(cache=True, parallel=True)(_advection_rhs)
-spectral_update = njit(cache=True)(_spectral_update)
-spectral_update_parallel = njit(cache=True, parallel=True)(_spectral_update)
+stage_rhs = njit(cache=True)(_stage_rhs)
+stage_rhs_parallel = njit(cache=True, parallel=True)(_stage_rhs)
+spectral_solve = njit(cache=True)(_spectral_solve)
+spectral_solve_parallel = njit(cache=True, parallel=True)(_spectral_solve)
 
 
 @njit(cache=True)
@@ -117,22 +127,24 @@ def _d0(q, axis, h):
     return (np.roll(q, -1, axis) - np.roll(q, 1, axis)) / (2 * h)
 
 
-def advection_rhs_reference(u, rho, h, with_advection=True):
-    if not with_advection:
-        return np.zeros_like(u)
-    ux, uy = u
+def _lap(q, h):
+    return (np.roll(q, -1, 0) + np.roll(q, 1, 0) + np.roll(q, -1, 1) + np.roll(q, 1, 1) - 4 * q) / h ** 2
+
+
+def stage_rhs_reference(ua, u, rho, h, with_advection=True, alpha=0.0, beta=0.0):
     out = np.empty_like(u)
+    ux, uy = ua
     for c in range(2):
-        q = u[c]
+        q = ua[c]
         conv = ux * _d0(q, 1, h) + uy * _d0(q, 0, h)
         div = _d0(ux * q, 1, h) + _d0(uy * q, 0, h)
-        out[c] = -rho * 0.5 * (conv + div)
+        out[c] = (-rho * 0.5 * (conv + div) if with_advection else 0.0) + alpha * u[c] + beta * _lap(u[c], h)
     return out
 
 
-def spectral_update_reference(r_hat, u_hat, gx, gy, lamx, lamy, alpha, beta, gamma, delta):
+def spectral_solve_reference(r_hat, gx, gy, lamx, lamy, gamma, delta):
     lam = lamx[None, :] + lamy[:, None]
-    w = ((alpha + beta * lam) * u_hat + r_hat) / (gamma - delta * lam)
+    w = r_hat / (gamma - delta * lam)
     g1 = np.broadcast_to(gx[None, :], lam.shape)
     g2 = np.broadcast_to(gy[:, None], lam.shape)
     gg = g1 ** 2 + g2 ** 2
