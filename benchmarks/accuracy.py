@@ -117,12 +117,20 @@ def analyse_grid(cube, periods, name):
         ok = errs > 0
         # slope of log(error) against log(h) over the three finest grids
         order = float(np.polyfit(np.log(h[:-1][ok][-3:]), np.log(errs[ok][-3:]), 1)[0]) if ok.sum() >= 2 else np.nan
-        # Richardson from the two finest grids with that order
-        uf, uc = float(c.u_mean.isel(nx=-1)), float(c.u_mean.isel(nx=-2))
+        # Richardson from the two finest grids with that order, where it applies:
+        # the three finest u_mean move monotonically and the observed order is at
+        # least 1 (a second-order scheme in its asymptotic range). Otherwise
+        # (oscillating, or not yet asymptotic) the error of the reference is
+        # estimated by the difference of the two finest grids instead.
+        u3 = c.u_mean.values[-3:]
+        uf, uc = float(u3[-1]), float(u3[-2])
+        monotone = len(u3) == 3 and (u3[2] - u3[1]) * (u3[1] - u3[0]) > 0
         r = h[-2] / h[-1]
-        rich = uf + (uf - uc) / (r ** order - 1) if np.isfinite(order) and order > 0 else np.nan
+        applies = bool(monotone and np.isfinite(order) and order >= 1)
+        rich = uf + (uf - uc) / (r ** order - 1) if applies else np.nan
+        est = abs(rich - uf) / abs(rich) if np.isfinite(rich) else abs(uf - uc) / abs(uf)
         rows.append(dict(part=name, mechanism=str(mech), nx=-1, order=order, richardson=rich,
-                         ref_err_est=abs(rich - uf) / abs(rich) if np.isfinite(rich) else np.nan))
+                         ref_err_est=est, applies=applies))
     return rows
 
 
@@ -195,10 +203,22 @@ def keep_reference(cube, args):
     (dest / "README.md").write_text(
         "# Reference runs\n\nThe finest runs of the grid ladder (docs/accuracy.md), Wo = 1, f = 1 Hz, "
         "every other setting from sweeps/scenes/<mechanism>.yaml. Made by\n\n"
-        f"    {cmd}\n\n(the runs are its jobs under results/bench/accuracy/<part>/jobs/, copied here; part "
-        "`fine` reruns, at the step the current law takes, the points whose run diverged under the old beam law).\n\n"
+        f"    {cmd}\n\n(the runs are its jobs under results/bench/accuracy/<part>/jobs/, copied here; parts "
+        "`fine` and `fine-impedance` rerun, at the step the current law takes, the points whose run diverged under the old beam law).\n\n"
         + "\n".join(kept) + "\n\nOpen one with `sweepib.io.read(path)`; `sweepib.io.scene_from_dataset(ds)` "
         "rebuilds its scene.\n")
+
+
+FIT_HEAD = ("| mechanism | Wo | Richardson applies | observed order (u_mean, 3 finest) | Richardson u_mean "
+            "| est. error of the reference |")
+FIT_NOTE = ("Richardson extrapolation is used only where the three finest grids move u_mean monotonically "
+            "and the observed order is at least 1; elsewhere the estimate is the difference of the two finest "
+            "grids, relative to the finest (a lower bound when the ladder is not yet converging).")
+
+
+def _fit(r):
+    return (f"{'yes' if r['applies'] else 'no'} | {_fmt(r['order'], '{:.2f}')} | "
+            f"{_fmt(r['richardson'], '{:.4f}')} | {_fmt(r['ref_err_est'])}")
 
 
 def _fmt(x, f="{:.3g}"):
@@ -225,13 +245,11 @@ def report(cubes, args):
             lines.append(f"| {r['mechanism']} | {r['nx']}² | {3.5e-5 / (5e-4 / r['nx']):.1f} | {r['steps']} | "
                          f"{r['wall']:.0f} | {_fmt(r['u_mean'], '{:.4f}')} | {_fmt(r['err_mean'])} | "
                          f"{_fmt(r['err_abs'], '{:.4f}')} | {_fmt(r['err_series'])} | {r['status']} |")
-        lines += ["", "| mechanism | observed order (u_mean, 3 finest) | Richardson u_mean | est. error of the reference |",
-                  "|---|---|---|---|"]
+        lines += ["", FIT_HEAD.replace("| Wo ", ""), "|---|---|---|---|---|"]
         for r in rows:
             if r["nx"] < 0:
-                lines.append(f"| {r['mechanism']} | {_fmt(r['order'], '{:.2f}')} | {_fmt(r['richardson'], '{:.4f}')} "
-                             f"| {_fmt(r['ref_err_est'])} |")
-        lines.append("")
+                lines.append(f"| {r['mechanism']} | {_fit(r)} |")
+        lines += ["", FIT_NOTE, ""]
         plot(rows, cubes)
         lines += ["![error vs wall time](accuracy.png)", ""]
     if "wo" in cubes:
@@ -240,15 +258,15 @@ def report(cubes, args):
                   "| mechanism | Wo | grid | wall (s) | u_mean | error u_mean | error u(t) |", "|---|---|---|---|---|---|---|"]
         fits = []
         for wo in c.wo.values:
-            for r in sorted(analyse_grid(c.sel(wo=wo), args.periods, "wo"), key=lambda r: (r["mechanism"], r["nx"])):
+            rows = analyse_grid(c.sel(wo=wo), args.periods, "wo")
+            mechs = list(dict.fromkeys(r["mechanism"] for r in rows))
+            for r in sorted(rows, key=lambda r: (mechs.index(r["mechanism"]), r["nx"])):
                 if r["nx"] > 0:
                     lines.append(f"| {r['mechanism']} | {wo:g} | {r['nx']}² | {_fmt(r['wall'], '{:.0f}')} | "
                                  f"{_fmt(r['u_mean'], '{:.4f}')} | {_fmt(r['err_mean'])} | {_fmt(r['err_series'])} |")
                 else:
-                    fits.append(f"| {r['mechanism']} | {wo:g} | {_fmt(r['order'], '{:.2f}')} | "
-                                f"{_fmt(r['richardson'], '{:.4f}')} | {_fmt(r['ref_err_est'])} |")
-        lines += ["", "| mechanism | Wo | observed order (u_mean, 3 finest) | Richardson u_mean | est. error of the reference |",
-                  "|---|---|---|---|---|"] + fits + [""]
+                    fits.append(f"| {r['mechanism']} | {wo:g} | {_fit(r)} |")
+        lines += ["", FIT_HEAD, "|---|---|---|---|---|---|"] + fits + ["", FIT_NOTE, ""]
     if "dt" in cubes:
         c = cubes["dt"]
         sel = last_period(c, args.periods)
@@ -357,24 +375,27 @@ def plot(rows, cubes):
     ref = max(r["nx"] for r in rows)
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(figsize=(6, 4.2))
+    fig, (ax, ax_abs) = plt.subplots(1, 2, figsize=(10, 4.2))
+    # impedance's u_mean is ~0.001-0.007 U and changes sign with the grid: its
+    # error is shown in units of U (right), the others relative (left)
     for mech in sorted({r["mechanism"] for r in rows}):
-        rr = [r for r in rows if r["mechanism"] == mech and r["nx"] > 0 and r["err_mean"] > 0]
-        ax.loglog([r["wall"] for r in rr], [r["err_mean"] for r in rr], "o-", label=mech)
+        a, key = (ax_abs, "err_abs") if mech == "impedance" else (ax, "err_mean")
+        rr = [r for r in rows if r["mechanism"] == mech and r["nx"] > 0 and r[key] > 0]
+        a.loglog([r["wall"] for r in rr], [r[key] for r in rr], "o-", label=mech)
         for r in rr:
-            ax.annotate(f"{r['nx']}", (r["wall"], r["err_mean"]), fontsize=7, xytext=(3, 3),
-                        textcoords="offset points")
-        for r in rr:   # the presets at their h (they crop the box; the ladder runs the full box)
-            if r["nx"] in presets.values():
-                ax.plot(r["wall"], r["err_mean"], "s", ms=11, mfc="none", color="k")
-    ax.plot([], [], "s", ms=9, mfc="none", color="k",
-            label="presets " + ", ".join(f"{k} ({v}²)" for k, v in presets.items() if v != ref))
+            a.annotate(f"{r['nx']}", (r["wall"], r[key]), fontsize=7, xytext=(3, 3), textcoords="offset points")
+            if r["nx"] in presets.values():   # the presets at their h (they crop the box; the ladder runs the full box)
+                a.plot(r["wall"], r[key], "s", ms=11, mfc="none", color="k")
+    for a in (ax, ax_abs):
+        a.plot([], [], "s", ms=9, mfc="none", color="k",
+               label="presets " + ", ".join(f"{k} ({v}²)" for k, v in presets.items() if v != ref))
+        a.set_xlabel("wall time per run (s)")
+        a.legend(fontsize=8)
     ax.axhline(0.05, color="k", ls=":", lw=0.8)
-    ax.set_xlabel("wall time per run (s)")
     ax.set_ylabel("relative error of u_mean")
-    ax.set_title("run time against error (Wo = 1; labels: grid; reference: each mechanism's finest finished "
-                 "grid)\nwall times from a loaded 2-core machine; impedance's flow is ~0.001 U", fontsize=9)
-    ax.legend()
+    ax_abs.set_ylabel("|error of u_mean| (units of U)")
+    fig.suptitle("run time against error (Wo = 1; labels: grid; reference: each mechanism's 600² run)\n"
+                 "wall times from a loaded 2-core machine", fontsize=9)
     fig.tight_layout()
     fig.savefig(ROOT / "docs" / "accuracy.png", dpi=110)
 

@@ -85,8 +85,9 @@ def breakdown(model):
     parts["interpolate (x2)"] = 2 * best_time(lambda: st.interpolate(fl.u, m.U))
     parts["forces + mechanism"] = best_time(lambda: m.compute_forces(m.X_half, m.t))
     parts["spread (x2)"] = 2 * best_time(lambda: st.spread(m.F, m._w, fl._rhs))
-    parts["stage rhs (x2)"] = 2 * best_time(lambda: kf.stage_rhs(
-        fl.u_half, fl.u, fl.rho, g.h, fl.advection, fl.rho / m.dt, 0.5 * fl.mu, fl._rhs))
+    parts["stage rhs (1 + 2)"] = best_time(lambda: kf.stage_rhs(   # stage 1: no Laplacian
+        fl.u, fl.u, fl.rho, g.h, fl.advection, 2 * fl.rho / m.dt, 0.0, fl._rhs)) + best_time(
+        lambda: kf.stage_rhs(fl.u_half, fl.u, fl.rho, g.h, fl.advection, fl.rho / m.dt, 0.5 * fl.mu, fl._rhs))
     # in place on the transform's output, as in the step; gamma = scale = 1,
     # delta = 0 (the same arithmetic) make it a projection, so repeated calls
     # keep the data at a fixed point instead of shrinking it to subnormals
@@ -349,7 +350,7 @@ def write(rows, cold, warm, skips=()):
               "`alloc per step` is the growth of traced memory over 250 steps less that over 50 steps (two "
               "fresh models; tracemalloc sees NumPy buffers, and its own fixed bookkeeping cancels), divided "
               "by 200; the peak is the largest transient inside those steps. tests/test_simulation.py checks "
-              "the same at 64² for peristalsis and neuromechanical."]
+              "the same at 64² for neuromechanical and for peristalsis with tracers."]
     (ROOT / "docs").mkdir(exist_ok=True)
     perf = ROOT / "docs" / "performance.md"
     old = perf.read_text() if perf.exists() else ""

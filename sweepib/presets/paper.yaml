@@ -4,8 +4,8 @@
 # 1.2e-5 s for peristalsis (tethered heart), 6.0e-6 s for impedance and
 # neuromechanical (passive walls, A_BEAM_PASSIVE).
 # Cost measured on the 2-period 600^2 references (results/reference/): 40 min
-# (peristalsis) and 85 min (neuromechanical) on one core, so 8 periods take
-# about 2.7 h and 5.7 h per run.
+# (peristalsis), 85 min (neuromechanical) and 85-105 min (impedance) on one
+# core, so 8 periods take about 2.7 h, 5.7 h and 6-7 h per run.
 grid.nx: 600
 grid.ny: 600
 structure.ds_factor: 0.5

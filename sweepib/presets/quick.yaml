@@ -2,11 +2,11 @@
 # the tube, 2 periods; ~10-30 s per run on one core).
 # Measured u_mean error at Wo = 1 against the 600^2 reference (grid ladder,
 # docs/accuracy.md): peristalsis -39 %, neuromechanical -95 % (the
-# pericardial gap is 3 cells), impedance |du| = 0.003 U against its finest
-# run, 384^2 (its flow is ~0.001 U).
+# pericardial gap is 3 cells), impedance |du| = 0.0008 U (its net flow is
+# zero within ~0.005 U at every grid).
 # A preset is a mapping of dotted scene keys, applied on top of the base
 # scene and under the sweep's own `set:` and grid values.
-# Box cropped to 5e-4 x 3.125e-4 m around the loop (same h): 1.24-1.47x faster
+# Box cropped to 5e-4 x 3.125e-4 m around the loop (same h): 1.2-1.5x faster
 # per step (docs/performance.md) at |du_mean| <= 1.5 % (docs/skips.md).
 grid.nx: 64
 grid.ny: 40

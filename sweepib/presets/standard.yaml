@@ -3,14 +3,15 @@
 # core, `make sweep-wo` ~15 min on 2 cores).
 # Measured u_mean error at Wo = 1 against the 600^2 reference (grid ladder,
 # docs/accuracy.md): peristalsis +34 %, neuromechanical -53 %, impedance
-# |du| = 0.005 U against its finest run, 384^2 (its flow is ~0.001-0.007 U).
-# This does NOT meet a 5 % budget. The cheapest grid that does at Wo = 1 is
+# |du| = 0.0005 U (its net flow is zero within ~0.005 U at every grid).
+# At Wo = 0.3 / 16, against 384^2: peristalsis +26 % / +9 %, neuromechanical
+# -37 % / +4 %. This does NOT meet a 5 % budget. The cheapest grid that does at Wo = 1 is
 # 512^2 (peristalsis alone: 384^2, 3.8 %), about 20-45 min per run on one
 # core, because the flow depends on resolving the 0.2 d gap at peak
 # contraction (1.8 cells here, 7.2 at 512^2). 256^2 gives peristalsis +21 %,
 # neuromechanical -23 % at about 10x the cost of this preset.
 # Time-step error at 128^2: < 0.03 %.
-# Box cropped to 5e-4 x 3.125e-4 m around the loop (same h): 1.24-1.47x faster
+# Box cropped to 5e-4 x 3.125e-4 m around the loop (same h): 1.2-1.5x faster
 # per step (docs/performance.md) at |du_mean| <= 1.5 % (docs/skips.md).
 grid.nx: 128
 grid.ny: 80
