@@ -29,7 +29,7 @@ def _advection_at(u, out, s, j, jp, jm, i, ip, im):
 def _stage_rhs(ua, u, rho, h, with_advection, alpha, beta, out):
     """out = alpha u + beta L_h u - rho N(ua); fields (2, ny, nx), periodic.
 
-    The whole explicit part of a stage in one pass, so the Fourier update
+    The whole explicit part of a stage in one pass, so the Fourier solve
     needs only the transform of ``out`` (no stored FFT(u): two fewer
     mode-sized streams per stage, docs/performance.md). ``ua`` may be ``u``;
     ``beta = 0`` skips the Laplacian, ``with_advection = False`` the
