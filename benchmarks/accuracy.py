@@ -87,16 +87,18 @@ def rel_l2(u, ref):
 
 
 def analyse_grid(cube, periods, name):
-    """Rows (mechanism, nx, wall, u_mean, err_mean, err_series) vs the finest grid."""
+    """Rows (mechanism, nx, wall, u_mean, err_mean, err_series) vs the finest grid,
+    by mechanism and then grid, each mechanism's fit last (nx = -1)."""
     rows = []
     sel = last_period(cube, periods)
     for mech in cube.mechanism.values:
         c = cube.sel(mechanism=mech)
         all_nx = cube.nx.values
         done = [k for k in range(len(all_nx)) if str(c.status.isel(nx=k).values).startswith("ok")]
+        mech_rows = []
         for k in sorted(set(range(len(all_nx))) - set(done)):   # listed, without an error
             x = c.isel(nx=k)
-            rows.append(dict(part=name, mechanism=str(mech), nx=int(all_nx[k]), wall=float(x.wall_time),
+            mech_rows.append(dict(part=name, mechanism=str(mech), nx=int(all_nx[k]), wall=float(x.wall_time),
                              u_mean=np.nan, err_mean=np.nan, err_abs=np.nan, err_series=np.nan,
                              steps=int(x.steps) if np.isfinite(x.steps) else "–",   # "–": not run yet
                              status=f"{x.status.values}: {x.reason.values}"))
@@ -109,7 +111,7 @@ def analyse_grid(cube, periods, name):
             u = float(c.u_mean.isel(nx=k))
             e = abs(u - ref_u) / abs(ref_u)
             es = rel_l2(c.u_section.isel(nx=k).values[sel], ref_s)
-            rows.append(dict(part=name, mechanism=str(mech), nx=int(n), wall=float(c.wall_time.isel(nx=k)),
+            mech_rows.append(dict(part=name, mechanism=str(mech), nx=int(n), wall=float(c.wall_time.isel(nx=k)),
                              u_mean=u, err_mean=e, err_abs=abs(u - ref_u), err_series=es,
                              steps=int(c.steps.isel(nx=k)), status=str(c.status.isel(nx=k).values)))
             errs.append(e)
@@ -129,6 +131,7 @@ def analyse_grid(cube, periods, name):
         applies = bool(monotone and np.isfinite(order) and order >= 1)
         rich = uf + (uf - uc) / (r ** order - 1) if applies else np.nan
         est = abs(rich - uf) / abs(rich) if np.isfinite(rich) else abs(uf - uc) / abs(uf)
+        rows += sorted(mech_rows, key=lambda r: r["nx"])
         rows.append(dict(part=name, mechanism=str(mech), nx=-1, order=order, richardson=rich,
                          ref_err_est=est, applies=applies))
     return rows
@@ -155,18 +158,20 @@ def main():
     if "grid" in cubes:
         from sweepib.sweep import gather
         for part in FINE:
-            cubes["grid"] = fill_diverged(cubes["grid"], io.read(gather(specs[part], results=OUT)))
+            cubes["grid"] = fill_diverged(cubes["grid"], io.read(gather(specs[part], results=OUT)), part)
         keep_reference(cubes["grid"], args)
     report(cubes, args)
 
 
-def fill_diverged(grid, fine):
-    """Grid-ladder points whose default-dt run diverged, taken from the
-    'fine' part (the same point rerun at a smaller step) where that one is
-    ok. Their status becomes "ok (rerun, dt ...)"; the diverged run stays in
-    its job file."""
+def fill_diverged(grid, fine, part):
+    """Grid-ladder points whose default-dt run diverged, taken from the fine
+    part ``part`` (the same point rerun at a smaller step) where that one is
+    ok. Their status becomes "ok (rerun, dt ...)" and their ``part`` the fine
+    part's name (else "grid"); the diverged run stays in its job file."""
     grid = grid.copy(deep=True)
     grid["status"] = grid.status.astype(object)
+    if "part" not in grid:
+        grid["part"] = grid.status.copy(data=np.full(grid.status.shape, "grid", dtype=object))
     for mech in fine.mechanism.values:
         for nx in fine.nx.values:
             f = fine.sel(mechanism=mech, nx=nx)
@@ -176,6 +181,7 @@ def fill_diverged(grid, fine):
             for v in ("u_mean", "u_section", "wall_time", "steps", "dt", "job"):
                 grid[v].loc[at] = f[v].values
             grid["status"].loc[at] = f"ok (rerun, dt {float(f.dt):.3g} s)"
+            grid["part"].loc[at] = part
     return grid
 
 
@@ -190,7 +196,7 @@ def keep_reference(cube, args):
     for mech in cube.mechanism.values:
         c = cube.sel(mechanism=mech, nx=args.ref)
         status = str(c.status.values)
-        part = ("fine" if mech == "neuromechanical" else f"fine-{mech}") if "rerun" in status else "grid"
+        part = str(c.part.values)
         if not status.startswith("ok"):
             kept.append(f"- {mech}: no reference at {args.ref}²: the run {status} ({str(c.reason.values)})")
             continue
@@ -240,8 +246,7 @@ def report(cubes, args):
                   "| mechanism | grid | cells across d | steps | wall (s) | u_mean | error u_mean | abs. error (U) "
                   "| error u(t), last period | status |",
                   "|---|---|---|---|---|---|---|---|---|---|"]
-        mechs = list(dict.fromkeys(r["mechanism"] for r in rows))
-        for r in sorted((r for r in rows if r["nx"] > 0), key=lambda r: (mechs.index(r["mechanism"]), r["nx"])):
+        for r in (r for r in rows if r["nx"] > 0):
             lines.append(f"| {r['mechanism']} | {r['nx']}² | {3.5e-5 / (5e-4 / r['nx']):.1f} | {r['steps']} | "
                          f"{r['wall']:.0f} | {_fmt(r['u_mean'], '{:.4f}')} | {_fmt(r['err_mean'])} | "
                          f"{_fmt(r['err_abs'], '{:.4f}')} | {_fmt(r['err_series'])} | {r['status']} |")
@@ -258,9 +263,7 @@ def report(cubes, args):
                   "| mechanism | Wo | grid | wall (s) | u_mean | error u_mean | error u(t) |", "|---|---|---|---|---|---|---|"]
         fits = []
         for wo in c.wo.values:
-            rows = analyse_grid(c.sel(wo=wo), args.periods, "wo")
-            mechs = list(dict.fromkeys(r["mechanism"] for r in rows))
-            for r in sorted(rows, key=lambda r: (mechs.index(r["mechanism"]), r["nx"])):
+            for r in analyse_grid(c.sel(wo=wo), args.periods, "wo"):
                 if r["nx"] > 0:
                     lines.append(f"| {r['mechanism']} | {wo:g} | {r['nx']}² | {_fmt(r['wall'], '{:.0f}')} | "
                                  f"{_fmt(r['u_mean'], '{:.4f}')} | {_fmt(r['err_mean'])} | {_fmt(r['err_series'])} |")

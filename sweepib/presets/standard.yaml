@@ -11,7 +11,7 @@
 # contraction (1.8 cells here, 7.2 at 512^2). 256^2 gives peristalsis +21 %,
 # neuromechanical -23 % at about 10x the cost of this preset.
 # Time-step error at 128^2: < 0.03 %.
-# Box cropped to 5e-4 x 3.125e-4 m around the loop (same h): 1.2-1.5x faster
+# Box cropped to 5e-4 x 3.125e-4 m around the loop (same h): 1.2-1.6x faster
 # per step (docs/performance.md) at |du_mean| <= 1.5 % (docs/skips.md).
 grid.nx: 128
 grid.ny: 80
