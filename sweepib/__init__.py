@@ -11,12 +11,13 @@ from .scene import Scene, load_scene, scene_from_dict  # noqa: E402
 
 
 def simulate(scene, output=None, progress: bool = False, checkpoint_every: int = 0,
-             checkpoint=None, resume=None):
+             checkpoint=None, resume=None, checkpoint_seconds: float = 0.0):
     """Run a scene and return its ``xarray.Dataset`` (written to ``output``
     atomically if given). If the run crashes, what it produced so far is
     still written, with ``status = "failed"``, before the error propagates.
 
-    ``checkpoint_every`` N steps writes a restart file to ``checkpoint``;
+    ``checkpoint_every`` N steps (or every ``checkpoint_seconds`` of loop
+    wall time) writes a restart file to ``checkpoint``;
     ``resume=path`` continues such a file (``scene`` is then ignored and may
     be None) and gives the same result as an uninterrupted run.
     """
@@ -24,10 +25,11 @@ def simulate(scene, output=None, progress: bool = False, checkpoint_every: int =
     from .simulation import Simulation
 
     if resume is not None:
-        sim = Simulation.from_checkpoint(resume, progress=progress, checkpoint_every=checkpoint_every)
+        sim = Simulation.from_checkpoint(resume, progress=progress, checkpoint_every=checkpoint_every,
+                                         checkpoint_seconds=checkpoint_seconds)
     else:
         sim = Simulation(scene, progress=progress, checkpoint_every=checkpoint_every,
-                         checkpoint_path=checkpoint)
+                         checkpoint_path=checkpoint, checkpoint_seconds=checkpoint_seconds)
     try:
         record = sim.run()
     except BaseException as exc:

@@ -60,7 +60,8 @@ def _cmd_sweep(args) -> int:
 
     report = run_sweep(_load_sweep(args), results=args.results, n_jobs=args.jobs, backend=args.backend,
                        scheduler=args.scheduler, retry_failed=args.retry_failed,
-                       gather_cube=not args.no_gather, progress=not args.quiet)
+                       gather_cube=not args.no_gather, progress=not args.quiet,
+                       checkpoint_seconds=60.0 * args.checkpoint_minutes)
     print(report.summary())
     for label, status, reason in report.problems:
         print(f"  {status}: {label}" + (f": {reason}" if reason else ""))
@@ -107,6 +108,8 @@ def _cmd_report(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from .sweep import CHECKPOINT_SECONDS
+
     p = argparse.ArgumentParser(prog="sweepib", description=__doc__.splitlines()[0])
     p.add_argument("-v", "--verbose", action="store_true", help="debug logging")
     sub = p.add_subparsers(dest="command", required=True)
@@ -144,6 +147,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="dask scheduler address tcp://HOST:PORT (default with --backend dask: a local cluster)")
     w.add_argument("--retry-failed", action="store_true", help="rerun jobs recorded as diverged or failed")
     w.add_argument("--no-gather", action="store_true", help="do not build results/<sweep>.nc afterwards")
+    w.add_argument("--checkpoint-minutes", type=float, default=CHECKPOINT_SECONDS / 60, metavar="M",
+                   help="a running job writes a restart file every M minutes, continued if the sweep is "
+                        f"killed and rerun (default {CHECKPOINT_SECONDS / 60:g}; 0: none)")
     w.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     w.set_defaults(func=_cmd_sweep)
 

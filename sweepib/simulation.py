@@ -42,15 +42,24 @@ class Simulation:
     scene : Scene
     progress : bool
         Show a tqdm bar (steps, t/T, steps/s).
+    checkpoint_every : int
+        Write a restart file to ``checkpoint_path`` every N steps (0: never).
+    checkpoint_seconds : float
+        Also write one whenever this much loop wall time has passed since
+        the last (0: never); sweeps use it so a killed job loses at most
+        that much work. Either way the run continues bit for bit.
     """
 
     def __init__(self, scene, progress: bool = False, checkpoint_every: int = 0,
-                 checkpoint_path=None):
+                 checkpoint_path=None, checkpoint_seconds: float = 0.0):
         self.scene = scene
         self.progress = progress
         self.checkpoint_every = int(checkpoint_every or 0)
+        self.checkpoint_seconds = float(checkpoint_seconds or 0.0)
         self.checkpoint_path = checkpoint_path
         self.start_step = 0
+        self.wall_before = 0.0   # loop wall time of the run before its restart file
+        self._wall0 = None       # perf_counter at the start of this process's loop
         t0 = _time.perf_counter()
         self.model = Model(scene)
         self.setup_time = _time.perf_counter() - t0
@@ -121,7 +130,7 @@ class Simulation:
                        mininterval=0.5)
         if self.start_step == 0:
             self._sample()
-        wall0 = _time.perf_counter()
+        self._wall0 = last_save = _time.perf_counter()
         try:
             for n in range(self.start_step + 1, self.n_steps + 1):
                 m.step()
@@ -137,8 +146,12 @@ class Simulation:
                 if n % self.every_period == 0 and self._converged():
                     self.record.attrs["early_stop_period"] = n // self.every_period
                     break
-                if self.checkpoint_every and n % self.checkpoint_every == 0 and n < self.n_steps:
+                if n < self.n_steps and (
+                        (self.checkpoint_every and n % self.checkpoint_every == 0)
+                        or (self.checkpoint_seconds and n % 64 == 0
+                            and _time.perf_counter() - last_save >= self.checkpoint_seconds)):
                     self.save_checkpoint(self.checkpoint_path)
+                    last_save = _time.perf_counter()
                 if bar is not None and n % 50 == 0:
                     bar.update(50)
                     bar.set_postfix_str(f"t/T={m.t / self.scene.period:.3f}")
@@ -146,7 +159,7 @@ class Simulation:
             status, failure = "interrupted", None
             raise
         finally:
-            wall = _time.perf_counter() - wall0
+            wall = self._loop_wall()
             if bar is not None:
                 bar.close()
             self._finish(status, failure, wall)
@@ -165,13 +178,18 @@ class Simulation:
         return bool(abs(means[-1] - means[-2]) <= tol * abs(means[-1]))
 
     # ---- checkpoint / restart ---------------------------------------------------
+    def _loop_wall(self) -> float:
+        """Loop wall time so far, over every process that ran this run."""
+        return self.wall_before + (0.0 if self._wall0 is None else _time.perf_counter() - self._wall0)
+
     def save_checkpoint(self, path) -> None:
         """Write everything needed to continue this run bit for bit (atomic)."""
         m = self.model
         state = dict(scene=self.scene.to_yaml(), step=m.step_count,
                      X=m.X, u=m.fluid.u, tracers=m.tracers,
                      fft_count=list(m.fluid.fft_count), mechanism=m.mechanism.state(),
-                     record=(self.record.series, self.record.snapshots))
+                     record=(self.record.series, self.record.snapshots),
+                     wall=self._loop_wall())
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
@@ -181,14 +199,16 @@ class Simulation:
         log.info("checkpoint at step %d -> %s", m.step_count, path)
 
     @classmethod
-    def from_checkpoint(cls, path, progress: bool = False, checkpoint_every: int = 0):
+    def from_checkpoint(cls, path, progress: bool = False, checkpoint_every: int = 0,
+                        checkpoint_seconds: float = 0.0):
         """Rebuild a Simulation from a checkpoint; ``run()`` continues it."""
         from .scene import scene_from_yaml
 
         with open(path, "rb") as fh:
             state = pickle.load(fh)
-        sim = cls(scene_from_yaml(state["scene"]), progress=progress,
-                  checkpoint_every=checkpoint_every, checkpoint_path=path)
+        sim = cls(scene_from_yaml(state["scene"]), progress=progress, checkpoint_every=checkpoint_every,
+                  checkpoint_path=path, checkpoint_seconds=checkpoint_seconds)
+        sim.wall_before = float(state.get("wall", 0.0))
         m = sim.model
         m.X[...] = state["X"]
         m.fluid.u[...] = state["u"]
@@ -217,7 +237,7 @@ class Simulation:
             reason=failure.reason if failure else "",
             fail_time=failure.time / self.scene.period if failure else np.nan,
             fail_where=failure.where if failure else "",
-            dt=m.dt, steps=m.step_count, steps_planned=self.n_steps,
+            dt=m.dt, steps=m.step_count, steps_planned=self.n_steps, restarted_at_step=self.start_step,
             steps_per_sample=self.every_sample,
             wall_time=wall, setup_time=self.setup_time,
             steps_per_second=m.step_count / wall if wall > 0 else np.nan,

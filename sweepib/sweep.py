@@ -8,8 +8,10 @@
 
 :func:`run_sweep` ties them together with joblib (``loky`` processes on
 this machine, or ``dask`` on a dask.distributed cluster), skips jobs whose
-file already exists (so a killed sweep resumes where it stopped) and shows
-one tqdm bar. The sweep file format is described in :mod:`sweepib.plan`.
+file already exists (so a killed sweep resumes where it stopped), and shows
+one tqdm bar. A running job writes a restart file every few minutes
+(``<digest>.ckpt`` beside its job file), so a job killed mid-run continues
+from there, bit for bit, when the sweep is rerun. The sweep file format is described in :mod:`sweepib.plan`.
 """
 from __future__ import annotations
 
@@ -36,6 +38,8 @@ THREAD_VARS = ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENB
 #: Statuses that mean "this job has run"; ``interrupted`` or no file means "run it".
 FINISHED = ("ok", "diverged", "failed")
 RETRYABLE = ("diverged", "failed")
+#: Default loop wall time between a job's restart files.
+CHECKPOINT_SECONDS = 600.0
 
 
 # ---------------------------------------------------------------------------
@@ -71,6 +75,9 @@ class Layout:
     def log_file(self, digest: str) -> Path:
         return self.logs / f"{digest}.log"
 
+    def checkpoint_file(self, digest: str) -> Path:
+        return self.jobs / f"{digest}.ckpt"
+
 
 def job_status(path: Path) -> str | None:
     """Status recorded in a job file, or None if there is no readable file."""
@@ -105,23 +112,45 @@ def _job_logging(path: Path):
         handler.close()
 
 
-def run_job(job: Job, layout: Layout) -> dict:
+def _restart_file(path: Path, job: Job, jlog) -> Path | None:
+    """``path`` if it is a restart file of this job's scene, else None."""
+    if not path.exists():
+        return None
+    import pickle
+    from .scene import scene_from_yaml
+    try:
+        with open(path, "rb") as fh:
+            state = pickle.load(fh)
+        if scene_from_yaml(state["scene"]).digest() == job.digest:
+            jlog.info("resuming from %s at step %d", path.name, state["step"])
+            return path
+        jlog.warning("ignoring %s: it is of another scene", path.name)
+    except Exception as exc:   # unreadable: start again, losing only that run's progress
+        jlog.warning("ignoring unreadable restart file %s (%s)", path.name, exc)
+    return None
+
+
+def run_job(job: Job, layout: Layout, checkpoint_seconds: float = CHECKPOINT_SECONDS) -> dict:
     """Run one job and write its NetCDF; never raises for a failed run.
 
     Returns ``{"digest", "status", "reason", "job_time"}``. A run that
     crashes is written as a stub with ``status = "failed"`` and the error as
-    its ``reason``; its traceback goes to the job's log.
+    its ``reason``; its traceback goes to the job's log. Every
+    ``checkpoint_seconds`` of loop time (0: never) the job writes a restart
+    file, which a later call continues and removes once the job file exists.
     """
     for var in THREAD_VARS:
         os.environ[var] = "1"
     t0 = _time.perf_counter()
     out = layout.job_file(job.digest)
+    ckpt = layout.checkpoint_file(job.digest)
     with _job_logging(layout.log_file(job.digest)):
         jlog = logging.getLogger("sweepib.sweep.job")
         jlog.info("job %s (%s) of sweep %s, pid %d", job.digest, job.label(), layout.name, os.getpid())
         from . import io, simulate
         try:
-            ds = simulate(job.scene, progress=False)
+            ds = simulate(job.scene, progress=False, checkpoint=ckpt, checkpoint_seconds=checkpoint_seconds,
+                          resume=_restart_file(ckpt, job, jlog))
         except Exception as exc:  # a crash is a result of the sweep, not its end
             jlog.exception("run failed")
             ds = io.failed_dataset(job.scene, f"{type(exc).__name__}: {exc}")
@@ -132,6 +161,7 @@ def run_job(job: Job, layout: Layout) -> dict:
                         **{f"coord_{k}": v if isinstance(v, (int, float, str)) and not isinstance(v, bool)
                            else str(v) for k, v in job.coords.items()})
         io.write(ds, out)
+        ckpt.unlink(missing_ok=True)
         status, reason = ds.attrs["status"], ds.attrs.get("reason", "")
         jlog.info("status=%s%s u_mean=%s steps=%s loop=%.2fs start-up=%.2fs total=%.2fs",
                   status, f" ({reason})" if reason else "", _fmt(float(ds.u_mean)) if "u_mean" in ds else "-",
@@ -272,11 +302,12 @@ def _write_plan(sweep: Sweep, jobs: list[Job], layout: Layout) -> None:
     os.replace(tmp, layout.folder / "plan.yaml")
 
 
-def _execute(todo: list[Job], layout: Layout, n_jobs: int, backend: str, scheduler: str | None):
+def _execute(todo: list[Job], layout: Layout, n_jobs: int, backend: str, scheduler: str | None,
+             checkpoint_seconds: float):
     """Yield run_job results as jobs finish (in completion order)."""
     from joblib import Parallel, delayed, parallel_config
 
-    tasks = (delayed(run_job)(job, layout) for job in todo)
+    tasks = (delayed(run_job)(job, layout, checkpoint_seconds) for job in todo)
     if backend == "loky":
         with parallel_config(backend="loky", inner_max_num_threads=1):
             yield from Parallel(n_jobs=n_jobs, return_as="generator_unordered")(tasks)
@@ -307,7 +338,7 @@ def _execute(todo: list[Job], layout: Layout, n_jobs: int, backend: str, schedul
 def run_sweep(sweep: Sweep | str | os.PathLike | dict, *, preset: str | None = None,
               results: str | os.PathLike = "results", n_jobs: int = 2, backend: str = "loky",
               scheduler: str | None = None, retry_failed: bool = False, gather_cube: bool = True,
-              progress: bool = True) -> SweepReport:
+              progress: bool = True, checkpoint_seconds: float = CHECKPOINT_SECONDS) -> SweepReport:
     """Run every unfinished job of a sweep, then (by default) gather it.
 
     Parameters
@@ -326,6 +357,9 @@ def run_sweep(sweep: Sweep | str | os.PathLike | dict, *, preset: str | None = N
         cluster is started). Workers must see the same results folder.
     retry_failed : bool
         Rerun jobs recorded as diverged or failed.
+    checkpoint_seconds : float
+        Loop wall time between a running job's restart files (0: none); a
+        job killed mid-run continues from its last one when rerun.
     """
     from tqdm import tqdm
 
@@ -337,6 +371,8 @@ def run_sweep(sweep: Sweep | str | os.PathLike | dict, *, preset: str | None = N
         raise SceneError(f"--backend: {backend!r} is not allowed; give one of ['loky', 'dask']")
     if scheduler and backend != "dask":
         raise SceneError("--scheduler needs --backend dask")
+    if not checkpoint_seconds >= 0:
+        raise SceneError(f"--checkpoint-minutes: {checkpoint_seconds / 60:g} must be >= 0 (0: no restart files)")
     jobs = expand(sweep)
     layout = Layout(Path(results).resolve(), sweep.name)
     report = SweepReport(sweep.name, len(jobs))
@@ -355,6 +391,7 @@ def run_sweep(sweep: Sweep | str | os.PathLike | dict, *, preset: str | None = N
             if status in allowed:
                 report.statuses[job.digest] = status
                 report.skipped += 1
+                layout.checkpoint_file(job.digest).unlink(missing_ok=True)   # killed after its job file
             elif job.digest not in seen:  # identical scenes inside one sweep run once
                 seen.add(job.digest)
                 todo.append(job)
@@ -373,7 +410,7 @@ def run_sweep(sweep: Sweep | str | os.PathLike | dict, *, preset: str | None = N
 
         try:
             postfix()
-            for res in _execute(todo, layout, n_jobs, backend, scheduler):
+            for res in _execute(todo, layout, n_jobs, backend, scheduler, checkpoint_seconds):
                 report.ran += 1
                 report.statuses[res["digest"]] = res["status"]
                 if res["status"] != "ok":

@@ -118,6 +118,19 @@ def test_resumed_run_equals_uninterrupted(tmp_path):
         assert float(resumed.u_mean) == float(full.u_mean)
 
 
+def test_timed_checkpoints_carry_the_loop_time_across_a_restart(tmp_path):
+    sc = _scene("peristalsis", **{"grid.nx": 64, "grid.ny": 64, "time.periods": 0.05})
+    ckpt = tmp_path / "timed.ckpt"
+    sim = Simulation(sc, checkpoint_seconds=1e-9, checkpoint_path=ckpt)
+    sim.n_steps = 200      # a restart file is due on every 64th step: the last one at 192
+    first = sim.run()
+    assert ckpt.exists()
+    resumed = sweepib.simulate(None, resume=ckpt)
+    assert resumed.attrs["restarted_at_step"] == 192 and first.attrs["restarted_at_step"] == 0
+    # the resumed run's loop time includes the 192 steps run before the restart
+    assert resumed.attrs["wall_time"] > first.attrs["wall_time"] * 192 / 200 > 0
+
+
 def test_cli_resume_requires_existing_checkpoint(capsys, tmp_path):
     assert cli.main(["run", "--resume", str(tmp_path / "none.ckpt")]) == 2
     assert "--resume" in capsys.readouterr().err

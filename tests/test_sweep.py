@@ -19,6 +19,7 @@ import sweepib
 from sweepib import cli, io
 from sweepib.errors import SceneError
 from sweepib.plan import expand, known_presets, load_preset, load_sweep
+from sweepib.simulation import Simulation
 from sweepib.sweep import Layout, run_job, run_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -249,7 +250,7 @@ def test_failure_is_recorded_and_the_sweep_goes_on(tmp_path):
 def test_a_crashing_job_is_written_as_failed(tmp_path, monkeypatch):
     job, = expand({"scene": str(SCENES / "peristalsis.yaml"), "preset": "none", "set": TINY})
 
-    def boom(scene, progress=False):
+    def boom(scene, **kwargs):
         raise RuntimeError("boom")
 
     monkeypatch.setattr(sweepib, "simulate", boom)
@@ -284,6 +285,35 @@ def test_killed_sweep_resumes_to_identical_results(cube, tmp_path):
     a, b = io.read(tmp_path / "results" / "wo.nc"), io.read(reference / "wo.nc")
     for name in ("u_mean", "u_section", "u_pulse", "gap_min", "status", "job", "steps"):
         np.testing.assert_array_equal(a[name].values, b[name].values, err_msg=name)
+
+
+def test_a_job_killed_mid_run_continues_from_its_restart_file(cube, tmp_path):
+    """A job's restart file (as a job killed after writing it leaves behind)
+    is continued by the next run_job, which then gives the uninterrupted
+    result and removes it; a restart file of another scene is ignored."""
+    _, reference = cube
+    a, b = expand(tiny_sweep())[:2]
+    layout = Layout(tmp_path, "wo")
+    ckpt = layout.checkpoint_file(a.digest)
+    sim = Simulation(a.scene, checkpoint_every=300, checkpoint_path=ckpt)
+    assert sim.n_steps > 400
+    sim.n_steps = 400      # stop as a killed job would, after its restart file at step 300
+    sim.run()
+    assert run_job(a, layout)["status"] == "ok" and not ckpt.exists()
+    assert "resuming from" in layout.log_file(a.digest).read_text()
+    got, want = io.read(layout.job_file(a.digest)), io.read(reference / "wo" / "jobs" / f"{a.digest}.nc")
+    assert got.attrs["restarted_at_step"] == 300 and want.attrs["restarted_at_step"] == 0
+    for name in ("u_section", "gap", "tether", "u_mean"):
+        np.testing.assert_array_equal(got[name].values, want[name].values, err_msg=name)
+
+    stale = layout.checkpoint_file(b.digest)
+    os.replace(layout.job_file(a.digest), tmp_path / "a.nc")
+    sim = Simulation(a.scene, checkpoint_every=300, checkpoint_path=stale)
+    sim.n_steps = 400
+    sim.run()              # a restart file of job a under job b's name
+    assert run_job(b, layout)["status"] == "ok" and not stale.exists()
+    assert "of another scene" in layout.log_file(b.digest).read_text()
+    assert io.read(layout.job_file(b.digest)).attrs["restarted_at_step"] == 0
 
 
 def test_dask_local_cluster_runs_the_same_jobs(cube, tmp_path):
