@@ -89,6 +89,8 @@ SUMMARY_VARIABLES = {
     "contraction_pulse": (("pulse",), "1", "peak contraction (1 - min gap / d) in each period"),
     "u_centre_peak": (("pulse",), "1", "peak |axial velocity| on the heart centreline / U per period"),
     "u_mean": ((), "1", "mean of the per-period means over complete periods"),
+    "u_drift": ((), "1", "estimated change of the per-period mean still to come, relative to the last "
+                         "(geometric series of its last two changes; inf: not settling yet)"),
     "wave_speed": ((), "m/s", "speed of the contraction wave measured from the wall kymograph"),
     "wave_speed_inflow": ((), "m/s", "signed speed of the front toward the inflow end (negative)"),
     "wave_speed_outflow": ((), "m/s", "signed speed of the front toward the outflow end (positive)"),
@@ -122,6 +124,7 @@ def summarize(scene, t_over_T, u, gap, u_centre):
     out.update(u_pulse=ps["mean"], u_peak=ps["peak"], u_min=ps["min"],
                backflow_fraction=bf["reversed_fraction"], backflow_volume=bf["volume_ratio"])
     out["u_mean"] = float(np.mean(ps["mean"]))
+    out["u_drift"] = sig.remaining_drift(ps["mean"])
     per_pulse = [(t_over_T > k - 1e-9) & (t_over_T <= k + 1 + 1e-9) for k in ps["pulse"]]
     gmin = gap.min(axis=1)
     out["contraction_pulse"] = np.array([1 - gmin[sel].min() for sel in per_pulse])

@@ -103,9 +103,10 @@ class TimeSpec:
     dt_safety: float = _f(0.6, 0, 1, lo_open=True, doc="fraction of the measured stable dt used by 'auto'")
     scheme: str = _c("midpoint", ("midpoint", "euler"), doc="time stepper")
     early_stop: float | None = _f(None, 0, 1, lo_open=True,
-                                  doc="stop once two consecutive per-period means of u/U differ by less "
-                                      "than this fraction (null: run all periods)")
-    min_periods: int = _f(2, 2, 1000, doc="complete periods before early_stop may act")
+                                  doc="stop once the change of the per-period mean of u/U still to come "
+                                      "(u_drift: geometric series of its last two changes) is below this "
+                                      "fraction (null: run all periods)")
+    min_periods: int = _f(2, 2, 1000, doc="complete periods before early_stop may act (it needs 3)")
 
 
 @dataclass(frozen=True)

@@ -26,6 +26,7 @@ import numpy as np
 
 __all__ = [
     "pulse_stats",
+    "remaining_drift",
     "backflow",
     "WaveFronts",
     "kymograph_fronts",
@@ -164,6 +165,36 @@ def pulse_stats(
         peak[i] = uu.max()
         low[i] = uu.min()
     return {"pulse": ks, "mean": mean, "peak": peak, "min": low}
+
+
+def remaining_drift(means: np.ndarray) -> float:
+    """How much the per-period mean may still change, relative to the last.
+
+    A run starts from rest and its mean flow spins up on the viscous time of
+    the tube, so the per-period means approach their settled value like a
+    geometric series (ratio exp(-T / tau) per period; tau / T = Wo^2 /
+    (2 pi^3) for a channel's slowest Stokes mode: 4 periods at Wo = 16).
+    With the last two changes d_k, d_{k-1} and r = |d_k / d_{k-1}|, the
+    change still to come is |d_k| r / (1 - r), exact for a geometric
+    series; this returns ``|d_k| max(r / (1 - r), 1) / |m_k|`` (never less
+    than the last change), ``inf`` when the changes do not shrink (r >= 1)
+    or fewer than 3 means are given.
+
+    Parameters
+    ----------
+    means : (n_pulse,) float64
+        Per-period means in time order (``pulse_stats(...)["mean"]``).
+    """
+    m = np.asarray(means, dtype=float)
+    if m.size < 3 or not np.all(np.isfinite(m[-3:])) or m[-1] == 0:
+        return float("inf")
+    d1, d0 = m[-1] - m[-2], m[-2] - m[-3]
+    if d1 == 0:
+        return 0.0
+    r = abs(d1 / d0) if d0 != 0 else float("inf")
+    if r >= 1:
+        return float("inf")
+    return float(abs(d1) * max(r / (1 - r), 1.0) / abs(m[-1]))
 
 
 def backflow(

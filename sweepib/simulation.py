@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from .diagnostics import Probe, summarize
-from .signatures import pulse_stats
+from .signatures import pulse_stats, remaining_drift
 from .model import Model
 from .stability import Monitor
 
@@ -166,8 +166,10 @@ class Simulation:
         return self.record
 
     def _converged(self) -> bool:
-        """Opt-in early stop: the last two per-period means agree within
-        ``time.early_stop`` (relative), after ``time.min_periods`` periods."""
+        """Opt-in early stop: after ``time.min_periods`` periods (and at least
+        3), the change of the per-period mean still to come, estimated from
+        its last two changes (:func:`~sweepib.signatures.remaining_drift`),
+        is within ``time.early_stop`` (relative)."""
         tol = self.scene.time.early_stop
         if tol is None:
             return False
@@ -175,7 +177,7 @@ class Simulation:
         if t[-1] < self.scene.time.min_periods - 1e-9:
             return False
         means = pulse_stats(t, np.asarray(self.record.series["u_section"]))["mean"]
-        return bool(abs(means[-1] - means[-2]) <= tol * abs(means[-1]))
+        return remaining_drift(means) <= tol
 
     # ---- checkpoint / restart ---------------------------------------------------
     def _loop_wall(self) -> float:

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+import sweepib.signatures as sig
 from sweepib.signatures import (
     backflow,
     kymograph_fronts,
@@ -65,6 +66,29 @@ def test_pulse_stats_drops_incomplete_periods_and_keeps_last_n():
 # ---------------------------------------------------------------------------
 # backflow
 # ---------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("r", [0.5, 0.785, 0.95])
+def test_remaining_drift_is_exact_for_a_geometric_spin_up(r):
+    """m_n = u_inf - A r^n (the spin-up of a Stokes mode, r = exp(-T/tau)):
+    the drift still to come after period k is A r^k, and the estimate from
+    the last three means recovers it to round-off once r >= 1/2."""
+    n = np.arange(1, 13)
+    m = 3.0 - 1.5 * r ** n
+    for k in range(3, 13):
+        assert sig.remaining_drift(m[:k]) == pytest.approx(1.5 * r ** k / m[k - 1], rel=1e-9)
+
+
+def test_remaining_drift_is_conservative_or_infinite_otherwise():
+    n = np.arange(1, 9)
+    fast = 2.0 - 0.5 * 0.2 ** n                      # r < 1/2: never less than the last change
+    assert sig.remaining_drift(fast) == pytest.approx(abs(fast[-1] - fast[-2]) / fast[-1], rel=1e-12)
+    assert sig.remaining_drift(fast) > (2.0 - fast[-1]) / fast[-1]
+    ringing = 2.0 + 0.3 * (-0.6) ** n                # decaying oscillation: bounded above by the estimate
+    assert sig.remaining_drift(ringing) >= abs(2.0 - ringing[-1]) / ringing[-1]
+    assert sig.remaining_drift([1.0, 1.1, 1.3]) == np.inf      # changes growing: not settling
+    assert sig.remaining_drift([1.0, 1.2]) == np.inf           # too few periods to tell
+    assert sig.remaining_drift([1.0, 1.0, 1.0]) == 0.0
 
 
 @pytest.mark.parametrize("u0", [-0.6, 0.0, 0.3, 0.8])

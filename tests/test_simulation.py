@@ -8,6 +8,7 @@ import pytest
 import sweepib
 from sweepib import cli, io
 from sweepib.scene import load_scene
+from sweepib.signatures import remaining_drift
 from sweepib.simulation import Simulation
 
 SCENES = Path(__file__).resolve().parents[1] / "sweeps" / "scenes"
@@ -143,9 +144,8 @@ def test_early_stop_is_opt_in_and_recorded():
     a = ds.attrs
     assert a["early_stopped"] == 1 and a["early_stop_tolerance"] == 0.2
     n = a["early_stop_period"]
-    assert 2 <= n < 6 and ds.u_pulse.size == n
-    p = ds.u_pulse.values
-    assert abs(p[-1] - p[-2]) <= 0.2 * abs(p[-1])          # the stated tolerance held
+    assert 3 <= n < 6 and ds.u_pulse.size == n
+    assert float(ds.u_drift) == remaining_drift(ds.u_pulse.values) <= 0.2   # the stated tolerance held
     assert a["steps"] < a["steps_planned"]
 
 
