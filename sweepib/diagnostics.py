@@ -33,6 +33,7 @@ class Probe:
     ``u_section``: section-averaged counterclockwise velocity / U.
     ``gap``: heart-wall gap / d at each heart station (the kymograph).
     ``tether``: max rigid-point drift from its target / d.
+    ``lumen``: change of the loop's lumen area since t = 0, relative.
     """
 
     def __init__(self, scene, model):
@@ -46,6 +47,8 @@ class Probe:
                                   np.full(len(st.heart_bottom), -sp.r_outer + 0.5 * sp.diameter)])
         self._UC = np.zeros_like(self.C)
         self._at_C = PointStencil(model.grid, len(self.C)).at(self.C)
+        self._walls = (st.labels["outer"], st.labels["inner"])
+        self._A0 = self._lumen_area(st.X0)
 
     def u_section(self) -> float:
         self._at_P.interpolate(self.model.fluid.u, self._UP)
@@ -63,6 +66,23 @@ class Probe:
     def tether(self) -> float:
         return self.model.structure.rigid_drift(self.model.X)[0] / self.d
 
+    def _lumen_area(self, X) -> float:
+        """Area between the outer and inner walls (shoelace formula), m^2."""
+        outer, inner = (X[w] for w in self._walls)
+        return polygon_area(outer) - polygon_area(inner)
+
+    def lumen(self) -> float:
+        """Relative change of the lumen area since t = 0. The fluid in the
+        loop is a closed, incompressible region, so this stays 0 up to the
+        walls' permeability: it measures leakage through them."""
+        return self._lumen_area(self.model.X) / self._A0 - 1.0
+
+
+def polygon_area(P: np.ndarray) -> float:
+    """Area enclosed by the closed polygon P (n, 2) (shoelace formula)."""
+    x, y = P[:, 0], P[:, 1]
+    return 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y)))
+
 
 # name -> (dims, units, long_name) of the output series and snapshots a run
 # writes (a mechanism adds its own in ``Mechanism.variables``)
@@ -72,6 +92,8 @@ OUTPUT_VARIABLES = {
     "gap_min": (("time",), "1", "minimum heart-wall gap / d"),
     "u_centre": (("time",), "1", "max |axial velocity| / U on the heart centreline"),
     "tether": (("time",), "1", "max rigid-wall drift from its targets / d"),
+    "lumen": (("time",), "1", "change of the loop's lumen area since t = 0, relative (0 for "
+                               "impermeable walls: it measures leakage through them)"),
     "X": (("time", "point", "xy"), "m", "boundary point positions"),
     "vorticity": (("snap", "y", "x"), "1/s", "vorticity"),
     "pressure": (("snap", "y", "x"), "Pa", "pressure (zero mean)"),
@@ -89,6 +111,7 @@ SUMMARY_VARIABLES = {
     "contraction_pulse": (("pulse",), "1", "peak contraction (1 - min gap / d) in each period"),
     "u_centre_peak": (("pulse",), "1", "peak |axial velocity| on the heart centreline / U per period"),
     "u_mean": ((), "1", "mean of the per-period means over complete periods"),
+    "u_final": ((), "1", "u_section averaged over the last complete period"),
     "u_drift": ((), "1", "estimated change of the per-period mean still to come, relative to the last "
                          "(geometric series of its last two changes; inf: not settling yet)"),
     "wave_speed": ((), "m/s", "speed of the contraction wave measured from the wall kymograph"),
@@ -124,6 +147,7 @@ def summarize(scene, t_over_T, u, gap, u_centre):
     out.update(u_pulse=ps["mean"], u_peak=ps["peak"], u_min=ps["min"],
                backflow_fraction=bf["reversed_fraction"], backflow_volume=bf["volume_ratio"])
     out["u_mean"] = float(np.mean(ps["mean"]))
+    out["u_final"] = float(ps["mean"][-1])
     out["u_drift"] = sig.remaining_drift(ps["mean"])
     per_pulse = [(t_over_T > k - 1e-9) & (t_over_T <= k + 1 + 1e-9) for k in ps["pulse"]]
     gmin = gap.min(axis=1)

@@ -96,6 +96,7 @@ class Simulation:
         s.setdefault("u_section", []).append(p.u_section())
         s.setdefault("gap", []).append(p.gap())
         s.setdefault("tether", []).append(p.tether())
+        s.setdefault("lumen", []).append(p.lumen())
         s.setdefault("u_centre", []).append(p.centreline_speed())
         if self.scene.outputs.boundary:
             s.setdefault("X", []).append(m.X.astype(np.float32))
@@ -248,6 +249,7 @@ class Simulation:
                                else "mean over the (partial) record: fewer than one period"),
             min_gap=float(g.min()) if g.size else np.nan,
             max_tether_drift=drift,
+            lumen_change=float(s["lumen"][-1]) if s.get("lumen") else np.nan,
             tether_ok=int(drift <= self.scene.monitor.tether_ok),
             fft_forward=m.fluid.fft_count[0], fft_inverse=m.fluid.fft_count[1],
             k_eff=m.k_eff,

@@ -146,6 +146,7 @@ def test_early_stop_is_opt_in_and_recorded():
     n = a["early_stop_period"]
     assert 3 <= n < 6 and ds.u_pulse.size == n
     assert float(ds.u_drift) == remaining_drift(ds.u_pulse.values) <= 0.2   # the stated tolerance held
+    assert float(ds.u_final) == ds.u_pulse.values[-1]
     assert a["steps"] < a["steps_planned"]
 
 
@@ -182,3 +183,25 @@ def test_step_loop_allocates_nothing_that_grows(mech, tracers):
     (g50, p50), (g250, p250) = traced(50), traced(250)
     assert g250 - g50 < 200 * 8          # under 8 B per step for the 200 extra steps
     assert max(p50, p250) < 4096
+
+
+def test_lumen_diagnostic_measures_the_area_between_the_walls():
+    """polygon_area is exact for a regular polygon; the lumen change of walls
+    scaled by (1 + e) about the origin is (1 + e)^2 - 1; a run records it
+    from 0 on."""
+    from sweepib.diagnostics import Probe, polygon_area
+    from sweepib.model import Model
+
+    n, r = 12, 2.0
+    a = 2 * np.pi * np.arange(n) / n
+    assert polygon_area(np.column_stack([r * np.cos(a), r * np.sin(a)])) == pytest.approx(
+        0.5 * n * r ** 2 * np.sin(2 * np.pi / n), rel=1e-14)
+    sc = _scene("peristalsis", **{"grid.nx": 64, "grid.ny": 64})
+    m = Model(sc)
+    probe = Probe(sc, m)
+    assert probe.lumen() == pytest.approx(0.0, abs=1e-14)
+    m.X[...] = m.structure.X0 * 1.01
+    assert probe.lumen() == pytest.approx(1.01 ** 2 - 1, rel=1e-12)
+    ds = sweepib.simulate(sc.replace(**{"time.periods": 0.05}))
+    assert ds.lumen.values[0] == 0.0 and np.isfinite(ds.lumen.values).all()
+    assert ds.attrs["lumen_change"] == ds.lumen.values[-1]
