@@ -11,7 +11,7 @@ JOBS   ?= 2
 BACKEND ?= loky
 SCHEDULER ?=
 
-.PHONY: all run test sweep-wo sweep-freq report bench bench-stability bench-step bench-accuracy calibrate clean-venv
+.PHONY: all run test sweep-wo sweep-freq report bench bench-stability bench-step bench-accuracy bench-settling calibrate clean-venv
 
 all: run
 
@@ -43,7 +43,7 @@ report: $(STAMP)
 	$(BIN)/sweepib report --preset $(PRESET) --jobs $(JOBS) --backend $(BACKEND) $(if $(SCHEDULER),--scheduler $(SCHEDULER))
 
 ## benchmarks (tables in docs/, data in results/bench/)
-bench: bench-stability bench-step bench-accuracy
+bench: bench-stability bench-step bench-accuracy bench-settling
 
 ## largest stable dt map, fitted law, dt: auto and divergence checks -> docs/stability.md,
 ## and long runs where beams set the step -> docs/stability_long.md
@@ -58,6 +58,10 @@ bench-step: $(STAMP)
 ## run time against error: grid/dt ladders, Wo extremes, skips -> docs/accuracy.md, docs/skips.md (resumable)
 bench-accuracy: $(STAMP)
 	$(BIN)/python benchmarks/accuracy.py
+
+## periods to settle from rest by mechanism and Wo, and the loop's lumen area -> docs/settling.md (resumable)
+bench-settling: $(STAMP)
+	$(BIN)/python benchmarks/settling.py
 
 ## neuromechanical muscle calibration at Wo = 1, 1 Hz -> docs/calibration.md
 calibrate: $(STAMP)

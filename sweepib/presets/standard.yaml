@@ -11,6 +11,11 @@
 # contraction (1.8 cells here, 7.2 at 512^2). 256^2 gives peristalsis +21 %,
 # neuromechanical -23 % at about 10x the cost of this preset.
 # Time-step error at 128^2: < 0.03 %.
+# Run length (docs/settling.md): peristalsis settles within 0.1 U in 1-2
+# periods at every Wo. Neuromechanical at Wo >= 4 does not settle: the loop
+# loses lumen through the immersed walls (12-17 % in 8 periods at Wo = 16)
+# and its flow decays from ~2.5 U in the first periods toward 0.02-0.2 U, so
+# its 4-period u_mean there is a start-up value (see `lumen`, `u_drift`).
 # Box cropped to 5e-4 x 3.125e-4 m around the loop (same h): 1.2-1.6x faster
 # per step (docs/performance.md) at |du_mean| <= 1.5 % (docs/skips.md).
 grid.nx: 128
