@@ -36,7 +36,7 @@ OUT = ROOT / "results" / "bench" / "accuracy"
 
 
 GRIDS = (64, 96, 128, 192, 256, 384, 512, 600)
-WO_GRIDS = [64, 96, 128, 256, 384]
+WO_GRIDS = [64, 96, 128, 256, 384, 512]
 FINE = ("fine", "fine-impedance")   # parts that rerun grid-ladder points which diverged under the old law
 
 
@@ -101,7 +101,7 @@ def analyse_grid(cube, periods, name):
             mech_rows.append(dict(part=name, mechanism=str(mech), nx=int(all_nx[k]), wall=float(x.wall_time),
                              u_mean=np.nan, err_mean=np.nan, err_abs=np.nan, err_series=np.nan,
                              steps=int(x.steps) if np.isfinite(x.steps) else "–",   # "–": not run yet
-                             status=f"{x.status.values}: {x.reason.values}"))
+                             status=": ".join(str(v) for v in (x.status.values, x.reason.values) if str(v))))
         c = c.isel(nx=done)          # the reference is the finest finished grid
         nxs = all_nx[done]
         ref_u, ref_s = float(c.u_mean.isel(nx=-1)), c.u_section.isel(nx=-1).values[sel]
@@ -259,14 +259,17 @@ def report(cubes, args):
         lines += ["![error vs wall time](accuracy.png)", ""]
     if "wo" in cubes:
         c = cubes["wo"]
-        lines += [f"## Womersley extremes (grid ladder, reference {max(WO_GRIDS)}²)", "",
-                  "| mechanism | Wo | grid | wall (s) | u_mean | error u_mean | error u(t) |", "|---|---|---|---|---|---|---|"]
+        lines += [f"## Womersley extremes (grid ladder to {max(WO_GRIDS)}², f = 1 Hz, dt auto)", "",
+                  "Errors are against each ladder's finest finished grid (its row has error 0).", "",
+                  "| mechanism | Wo | grid | wall (s) | u_mean | error u_mean | error u(t) | status |",
+                  "|---|---|---|---|---|---|---|---|"]
         fits = []
         for wo in c.wo.values:
             for r in analyse_grid(c.sel(wo=wo), args.periods, "wo"):
                 if r["nx"] > 0:
                     lines.append(f"| {r['mechanism']} | {wo:g} | {r['nx']}² | {_fmt(r['wall'], '{:.0f}')} | "
-                                 f"{_fmt(r['u_mean'], '{:.4f}')} | {_fmt(r['err_mean'])} | {_fmt(r['err_series'])} |")
+                                 f"{_fmt(r['u_mean'], '{:.4f}')} | {_fmt(r['err_mean'])} | {_fmt(r['err_series'])} | "
+                                 f"{r['status']} |")
                 else:
                     fits.append(f"| {r['mechanism']} | {wo:g} | {_fit(r)} |")
         lines += ["", FIT_HEAD, "|---|---|---|---|---|---|"] + fits + ["", FIT_NOTE, ""]

@@ -170,11 +170,11 @@ def pulse_stats(
 def remaining_drift(means: np.ndarray) -> float:
     """How much the per-period mean may still change, relative to the last.
 
-    A run starts from rest and its mean flow spins up on the viscous time of
-    the tube, so the per-period means approach their settled value like a
-    geometric series (ratio exp(-T / tau) per period; tau / T = Wo^2 /
-    (2 pi^3) for a channel's slowest Stokes mode: 4 periods at Wo = 16).
-    With the last two changes d_k, d_{k-1} and r = |d_k / d_{k-1}|, the
+    A run starts from rest, and where its flow settles the per-period means
+    approach their settled value about like a geometric series (an
+    exponential spin-up, ratio exp(-T / tau) per period; docs/settling.md
+    measures tau by mechanism and Wo). With the last two changes d_k,
+    d_{k-1} and r = |d_k / d_{k-1}|, the
     change still to come is |d_k| r / (1 - r), exact for a geometric
     series; this returns ``|d_k| max(r / (1 - r), 1) / |m_k|`` (never less
     than the last change), ``inf`` when the changes do not shrink (r >= 1)
