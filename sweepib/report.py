@@ -163,6 +163,10 @@ def _g(x, digits: int = 3) -> str:
     return f"{float(x):.{digits}g}" if _finite(x) else NA
 
 
+def _pct(x) -> str:
+    return f"{100 * float(x):+.1f} %" if _finite(x) else NA
+
+
 def _nanmean(a) -> float:
     a = np.asarray(a, dtype=float)
     return float(np.nanmean(a)) if np.isfinite(a).any() else math.nan
@@ -543,6 +547,13 @@ def build_report(wo="sweeps/wo.yaml", freq="sweeps/freq.yaml", *, preset: str | 
                         else str(wo_cube.status.sel(mechanism=m, wo=w, **first_other).values)) for w in wos]
                 for m in wo_cube.mechanism.values.tolist()],
                caption="u_mean (u/U); a status instead of a number when the job did not finish ok.")
+    if "lumen_change" in wo_cube:
+        page.table(["mechanism"] + [f"Wo = {w:g}" for w in wos],
+                   [[m] + [_pct(wo_cube.lumen_change.sel(mechanism=m, wo=w, **first_other)) for w in wos]
+                    for m in wo_cube.mechanism.values.tolist()],
+                   caption="Change of the loop's lumen area over each run. The flow conserves it, so a loss is "
+                           "fluid leaking through the immersed walls; where it is large (neuromechanical at high "
+                           "Wo) u_mean is a start-up value that longer runs do not keep (docs/settling.md).")
 
     page.h(2, "Mean flow against beat frequency")
     if fq_cube is None:

@@ -91,8 +91,11 @@ def test_cubes_hold_signatures_and_nonlinearity(study):
     wo = io.read(root / "results" / "wo.nc")
     for name in ("u_peak", "u_min", "backflow_fraction", "backflow_volume", "u_centre_peak"):
         assert wo[name].dims == ("mechanism", "wo", "pulse"), name
-    for name in ("wave_speed", "wave_speed_inflow", "wave_speed_outflow", "bidirectional", "peak_to_wave"):
+    for name in ("wave_speed", "wave_speed_inflow", "wave_speed_outflow", "bidirectional", "peak_to_wave",
+                 "lumen_change", "u_final", "u_drift"):
         assert wo[name].dims == ("mechanism", "wo"), name
+    assert np.isfinite(wo.lumen_change.values).all()
+    assert "Change of the loop's lumen area" in (root / "results" / "report" / "report.md").read_text()
     fq = io.read(root / "results" / "freq.nc")
     assert fq.nonlinearity.dims == ("conduction", "fit")
     assert np.isfinite(fq.nonlinearity.values).all() and (fq.nonlinearity_points == 3).all()
