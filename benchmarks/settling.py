@@ -210,6 +210,12 @@ def main():
         else:
             lines += [f"## {spec['set']['grid.nx']} x {spec['set']['grid.ny']} cells, "
                       f"{spec['set']['time.periods']:g} periods", ""] + table(analyse(cube))
+    n = np.arange(1, 25)
+    spin = 3.0 - 1.5 * np.exp(-n / stokes_periods(16.0))     # a synthetic spin-up, tau = 4.13 periods
+    k_old, k_new = stop_consecutive(spin, 0.01), stop_drift(spin, 0.01)
+    lines += [f"Synthetic check of the stop rules, m_n = 3 - 1.5 exp(-n / 4.13): the consecutive rule stops at "
+              f"period {k_old} with {abs(3 - spin[k_old - 1]) / 3:.1%} still to come, the drift rule at period "
+              f"{k_new} with {abs(3 - spin[k_new - 1]) / 3:.1%}.", ""]
     page = ROOT / "docs" / "settling.md"
     marker = "<!-- settling-tables:end -->"   # hand-written findings below it are kept
     old = page.read_text() if page.exists() else ""
