@@ -11,7 +11,7 @@ Parts:
          law takes there (their old-law runs diverged; fills the grid ladder)
   fine-impedance  the same for impedance (dt auto under the current law)
   dt     3 mechanisms at 128^2, dt_safety 0.6 / 0.3 / 0.15, midpoint and euler
-  wo     peristalsis and neuromechanical at Wo = 0.3 and 16, grids 64 ... 512
+  wo     peristalsis and neuromechanical at Wo = 0.3 and 16, grids 64 ... 600
   skip   the "skip what a scene does not need" table at 128^2
   elastic  springs/beams round the whole walls against only near the heart, 128^2
 
@@ -36,7 +36,7 @@ OUT = ROOT / "results" / "bench" / "accuracy"
 
 
 GRIDS = (64, 96, 128, 192, 256, 384, 512, 600)
-WO_GRIDS = [64, 96, 128, 256, 384, 512]
+WO_GRIDS = [64, 96, 128, 256, 384, 512, 600]
 FINE = ("fine", "fine-impedance")   # parts that rerun grid-ladder points which diverged under the old law
 
 
