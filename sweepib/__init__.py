@@ -11,7 +11,7 @@ from .scene import Scene, load_scene, scene_from_dict  # noqa: E402
 
 
 def simulate(scene, output=None, progress: bool = False, checkpoint_every: int = 0,
-             checkpoint=None, resume=None, checkpoint_seconds: float = 0.0):
+             checkpoint=None, resume=None, checkpoint_seconds: float = 0.0, resume_state=None):
     """Run a scene and return its ``xarray.Dataset`` (written to ``output``
     atomically if given). If the run crashes, what it produced so far is
     still written, with ``status = "failed"``, before the error propagates.
@@ -19,14 +19,16 @@ def simulate(scene, output=None, progress: bool = False, checkpoint_every: int =
     ``checkpoint_every`` N steps (or every ``checkpoint_seconds`` of loop
     wall time) writes a restart file to ``checkpoint``;
     ``resume=path`` continues such a file (``scene`` is then ignored and may
-    be None) and gives the same result as an uninterrupted run.
+    be None) and gives the same result as an uninterrupted run;
+    ``resume_state`` is that file's contents if already read
+    (``Simulation.read_checkpoint``).
     """
     from . import io
     from .simulation import Simulation
 
     if resume is not None:
         sim = Simulation.from_checkpoint(resume, progress=progress, checkpoint_every=checkpoint_every,
-                                         checkpoint_seconds=checkpoint_seconds)
+                                         checkpoint_seconds=checkpoint_seconds, state=resume_state)
     else:
         sim = Simulation(scene, progress=progress, checkpoint_every=checkpoint_every,
                          checkpoint_path=checkpoint, checkpoint_seconds=checkpoint_seconds)

@@ -69,6 +69,15 @@ class FluidSolver:
         row-parallel on as many numba threads.
     planner : str
         FFTW planning effort (``FFTW_ESTIMATE``, ``FFTW_MEASURE`` ...).
+    coupling : str
+        ``delta``: forcing callbacks add the body force into the stage's
+        rhs. ``divergence_free``: each stage also keeps the stream function
+        ``psi`` and mean ``u_mean`` of the velocity it made (one more
+        inverse transform), and forcing callbacks are called as
+        ``forcing(g, fbar)``: they add the stream-function spreading of the
+        boundary force into the scalar g (ny, nx), zeroed beforehand, and
+        set the mean force density fbar (2,); the solver turns g into a
+        discretely divergence-free force (one more forward transform).
 
     Attributes
     ----------
@@ -78,6 +87,9 @@ class FluidSolver:
         Velocity at the last half step (midpoint scheme).
     f : (2, ny, nx) float64, N/m^3
         Body force used when a stage is called without ``forcing``.
+    psi : (ny, nx) float64, m^2/s, and u_mean : (2,) m/s
+        (divergence-free coupling only) u = mean + D0-curl of psi for the
+        velocity of the last stage; ``None`` otherwise.
 
     Each stage takes ``forcing``: a callable that adds the body force
     (N/m^3) into the (2, ny, nx) right-hand side it is given. The IB model
@@ -86,7 +98,7 @@ class FluidSolver:
     """
 
     def __init__(self, grid: Grid, rho: float, mu: float, advection: bool = True,
-                 threads: int = 1, planner: str = "FFTW_MEASURE"):
+                 threads: int = 1, planner: str = "FFTW_MEASURE", coupling: str = "delta"):
         self.grid, self.rho, self.mu, self.advection = grid, rho, mu, advection
         ny, nx = grid.shape
         nk = grid.spectral_shape[1]
@@ -107,23 +119,51 @@ class FluidSolver:
                                     direction="FFTW_BACKWARD", flags=flags, threads=threads)
             self._inv_half = pyfftw.FFTW(self._rhs_hat, self.u_half, axes=(1, 2),
                                          direction="FFTW_BACKWARD", flags=flags, threads=threads)
+            self.psi = self.u_mean = None
+            if coupling == "divergence_free":
+                self.psi = pyfftw.zeros_aligned((ny, nx), dtype="float64")
+                self.u_mean = np.zeros(2)
+                self._fbar = np.zeros(2)
+                self._g = pyfftw.zeros_aligned((ny, nx), dtype="float64")
+                self._g_hat = pyfftw.zeros_aligned((ny, nk), dtype="complex128")
+                self._psi_hat = pyfftw.zeros_aligned((ny, nk), dtype="complex128")
+                self._g_fwd = pyfftw.FFTW(self._g, self._g_hat, axes=(0, 1), direction="FFTW_FORWARD",
+                                          flags=flags, threads=threads)
+                self._psi_inv = pyfftw.FFTW(self._psi_hat, self.psi, axes=(0, 1), direction="FFTW_BACKWARD",
+                                            flags=flags, threads=threads)
+            elif coupling != "delta":
+                raise ValueError(f"coupling {coupling!r}: 'delta' or 'divergence_free'")
             if planner != "FFTW_ESTIMATE":
                 _save_wisdom()
         self._scale = 1.0 / (nx * ny)
         if threads > 1:   # the grid kernels share the run's threads with FFTW
             numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
             self._solve, self._stage_rhs = kf.spectral_solve_parallel, kf.stage_rhs_parallel
+            self._potential = kf.potential_solve_parallel
         else:
             self._solve, self._stage_rhs = kf.spectral_solve, kf.stage_rhs
+            self._potential = kf.potential_solve
         self.gx, self.gy, self.lamx, self.lamy = grid.symbols()
         self.fft_count = [0, 0]  # forward, inverse (for the benchmarks)
 
-    def _solve_stage(self, gamma, delta, out_plan):
+    def _solve_stage(self, gamma, delta, out_plan, potential_force=False):
         """Transform the stage's rhs, solve (gamma - delta L_h) w = rhs and
         project in Fourier space (in place in the transform's output), then
-        transform back with ``out_plan``."""
+        transform back with ``out_plan``. With the divergence-free coupling
+        the solve also adds the force of g (if ``potential_force``) and
+        makes the new velocity's stream function."""
         self._forward()
-        self._solve(self._rhs_hat_r, self.lamx, self.lamy, self.gx, self.gy, gamma, delta, self._scale)
+        if self.psi is None:
+            self._solve(self._rhs_hat_r, self.lamx, self.lamy, self.gx, self.gy, gamma, delta, self._scale)
+        else:
+            if potential_force:
+                self._g_fwd.execute()
+                self.fft_count[0] += 1
+            self._potential(self._rhs_hat_r, self._g_hat.view(np.float64), self._psi_hat.view(np.float64),
+                            self.lamx, self.lamy, self.gx, self.gy, gamma, delta, self._scale, self.grid.h,
+                            self._fbar, potential_force, self.u_mean)
+            self._psi_inv.execute()
+            self.fft_count[1] += 1
         self._inverse(out_plan)
 
     # ---- state ---------------------------------------------------------------
@@ -131,6 +171,15 @@ class FluidSolver:
         """Set u (2, ny, nx), projecting it to be discretely divergence-free."""
         self._rhs[...] = u
         self._solve_stage(1.0, 0.0, self._inv)
+
+    def potential_state(self) -> dict:
+        """What a checkpoint must keep besides u to continue bit for bit."""
+        return {} if self.psi is None else {"psi": self.psi.copy(), "u_mean": self.u_mean.copy()}
+
+    def set_potential_state(self, state: dict) -> None:
+        if self.psi is not None:
+            self.psi[...] = state["psi"]
+            self.u_mean[...] = state["u_mean"]
 
     # ---- transforms ----------------------------------------------------------
     def _forward(self):
@@ -142,32 +191,36 @@ class FluidSolver:
         self.fft_count[1] += 2
 
     # ---- stages ----------------------------------------------------------------
-    def _rhs_of(self, ua, forcing, u=None, alpha=0.0, beta=0.0) -> None:
-        """self._rhs <- alpha u + beta L_h u + f - rho N(ua)."""
+    def _rhs_of(self, ua, forcing, u=None, alpha=0.0, beta=0.0, delta_force=False) -> bool:
+        """self._rhs <- alpha u + beta L_h u + f - rho N(ua). With the
+        divergence-free coupling (unless ``delta_force``) a forcing callback
+        fills g and fbar instead; returns whether it did."""
         self._stage_rhs(ua, ua if u is None else u, self.rho, self.grid.h, self.advection, alpha, beta, self._rhs)
         if forcing is None:
             self._rhs += self.f
-        else:
+        elif self.psi is None or delta_force:
             forcing(self._rhs)
+        else:
+            self._g.fill(0.0)
+            forcing(self._g, self._fbar)
+            return True
+        return False
 
     def half_step(self, dt: float, forcing=None) -> None:
         """u_half = velocity at t + dt/2 (backward Euler over dt/2) from u."""
         a = 2.0 * self.rho / dt
-        self._rhs_of(self.u, forcing, alpha=a)
-        self._solve_stage(a, self.mu, self._inv_half)
+        self._solve_stage(a, self.mu, self._inv_half, self._rhs_of(self.u, forcing, alpha=a))
 
     def full_step(self, dt: float, forcing=None) -> None:
         """u <- velocity at t + dt: Crank-Nicolson viscosity, advection at u_half."""
         a, m = self.rho / dt, 0.5 * self.mu
-        self._rhs_of(self.u_half, forcing, u=self.u, alpha=a, beta=m)
-        self._solve_stage(a, m, self._inv)
+        self._solve_stage(a, m, self._inv, self._rhs_of(self.u_half, forcing, u=self.u, alpha=a, beta=m))
 
     def euler_step(self, dt: float, forcing=None) -> None:
         """u <- velocity at t + dt, first order: backward-Euler viscosity,
         advection and force at t."""
         a = self.rho / dt
-        self._rhs_of(self.u, forcing, alpha=a)
-        self._solve_stage(a, self.mu, self._inv)
+        self._solve_stage(a, self.mu, self._inv, self._rhs_of(self.u, forcing, alpha=a))
 
     # ---- derived fields (output steps only) -----------------------------------
     def vorticity(self) -> np.ndarray:
@@ -182,8 +235,10 @@ class FluidSolver:
         Solves lap_h p = div_h(f - rho N(u)), the pressure that keeps the
         current state divergence-free. Costs 2 forward + 1 inverse FFT (NumPy,
         outside the step's plans) and is called only when an output asks.
+        ``forcing`` adds f into the rhs (a delta-kernel callback, whatever the
+        coupling: the divergence-free force has no pressure part).
         """
-        self._rhs_of(self.u, forcing)
+        self._rhs_of(self.u, forcing, delta_force=True)
         r_hat = np.fft.rfft2(self._rhs, axes=(1, 2))
         h = self.grid.h
         g1 = self.gx[None, :]

@@ -32,7 +32,8 @@ class Model:
         sp = scene.structure
         self.structure = st = racetrack(sp, self.grid.h, pericardium=scene.pericardium)
         self.fluid = FluidSolver(self.grid, scene.fluid.rho, scene.mu, scene.fluid.advection,
-                                 threads=scene.solver.fft_threads, planner=scene.solver.fft_planner)
+                                 threads=scene.solver.fft_threads, planner=scene.solver.fft_planner,
+                                 coupling=scene.solver.coupling)
         self.forces = [TargetForce(st.rigid, st.X0[st.rigid], st.rigid_k)]
         if sp.k_spring > 0:
             self.forces.append(SpringForce(st.springs, st.spring_rest, sp.k_spring, st.ds))
@@ -53,10 +54,13 @@ class Model:
         self.F = np.zeros((n, 2))
         self._dX = np.zeros((n, 2))
         self._w = st.ds / self.grid.h ** 2
-        self._at_X = PointStencil(self.grid, n)       # stencil of X (and of X_half: _at_half)
-        self._at_half = PointStencil(self.grid, n)
-        self._force_half = self._spread_through(self._at_half)
-        self._force_now = self._spread_through(self._at_X)
+        self.divergence_free = scene.solver.coupling == "divergence_free"
+        self._at_X = PointStencil(self.grid, n, self.divergence_free)   # of X (and of X_half: _at_half)
+        self._at_half = PointStencil(self.grid, n, self.divergence_free)
+        through = self._curl_spread_through if self.divergence_free else self._spread_through
+        self._force_half = through(self._at_half)
+        self._force_now = through(self._at_X)
+        self._force_now_delta = self._spread_through(self._at_X)        # pressure output
         self.tracers = None
         self.mechanism.update(0.0, self.X)
 
@@ -77,6 +81,25 @@ class Model:
             st.spread(F, w, rhs)
         return forcing
 
+    def _curl_spread_through(self, st):
+        """The divergence-free coupling's forcing callback: the stream-function
+        spreading of F through ``st`` into g, and the mean force density."""
+        F, w = self.F, self.structure.ds / self.grid.h ** 3
+        per_area = self.structure.ds / (self.grid.lx * self.grid.ly)
+
+        def forcing(g, fbar):
+            st.curl_spread(F, w, g)
+            F.sum(axis=0, out=fbar)
+            fbar *= per_area
+        return forcing
+
+    def _velocity_at(self, st, u, out):
+        """Boundary velocity through stencil ``st`` from the fluid's last stage
+        (velocity ``u`` under the delta coupling, its stream function otherwise)."""
+        if self.divergence_free:
+            return st.curl_interpolate(self.fluid.psi, self.fluid.u_mean, out)
+        return st.interpolate(u, out)
+
     # ---- the step -----------------------------------------------------------
     def step(self) -> None:
         """Advance fluid, structure and tracers from t to t + dt."""
@@ -94,13 +117,13 @@ class Model:
             P_half = np.multiply(self._at_tr.at(self.tracers).interpolate(fl.u, self._UT), 0.5 * dt,
                                  out=self._P_half)
             P_half += self.tracers
-        self._at_X.at(self.X).interpolate(fl.u, self.U)
+        self._velocity_at(self._at_X.at(self.X), fl.u, self.U)
         np.multiply(self.U, 0.5 * dt, out=self.X_half)
         self.X_half += self.X
         self._at_half.at(self.X_half)
         self.compute_forces(self.X_half, self.t + 0.5 * dt)
         fl.half_step(dt, self._force_half)
-        self._at_half.interpolate(fl.u_half, self.U_half)
+        self._velocity_at(self._at_half, fl.u_half, self.U_half)
         if tracers:
             self.tracers += np.multiply(self._at_tr.at(P_half).interpolate(fl.u_half, self._UT), dt, out=self._UT)
         fl.full_step(dt, self._force_half)
@@ -108,7 +131,7 @@ class Model:
 
     def _step_euler(self):
         dt, fl = self.dt, self.fluid
-        self._at_X.at(self.X).interpolate(fl.u, self.U_half)
+        self._velocity_at(self._at_X.at(self.X), fl.u, self.U_half)
         if self.tracers is not None:
             self.tracers += np.multiply(self._at_tr.at(self.tracers).interpolate(fl.u, self._UT), dt, out=self._UT)
         self.compute_forces(self.X, self.t)
@@ -119,7 +142,7 @@ class Model:
         """(ny, nx) pressure, Pa, at the current state (output steps only)."""
         self.compute_forces(self.X, self.t)
         self._at_X.at(self.X)
-        return self.fluid.pressure(self._force_now)
+        return self.fluid.pressure(self._force_now_delta)
 
     # ---- passive tracers (only when an output asks for them) -----------------
     def add_tracers(self, P) -> None:

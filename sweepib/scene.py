@@ -139,6 +139,11 @@ class MonitorSpec:
 class SolverSpec:
     fft_threads: int = _f(1, 1, 64, doc="threads of one run (FFTW and the row-parallel grid kernels)")
     fft_planner: str = _c("FFTW_MEASURE", ("FFTW_ESTIMATE", "FFTW_MEASURE", "FFTW_PATIENT"))
+    coupling: str = _c("delta", ("delta", "divergence_free"),
+                       doc="fluid-boundary coupling: delta-kernel interpolation and spreading, or the walls "
+                           "moved by the curl of an interpolated stream function (continuously "
+                           "divergence-free: the lumen keeps its area) with the adjoint spreading; "
+                           "docs/coupling.md")
 
 
 @dataclass(frozen=True)

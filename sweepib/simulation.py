@@ -189,7 +189,7 @@ class Simulation:
         """Write everything needed to continue this run bit for bit (atomic)."""
         m = self.model
         state = dict(scene=self.scene.to_yaml(), step=m.step_count,
-                     X=m.X, u=m.fluid.u, tracers=m.tracers,
+                     X=m.X, u=m.fluid.u, potential=m.fluid.potential_state(), tracers=m.tracers,
                      fft_count=list(m.fluid.fft_count), mechanism=m.mechanism.state(),
                      record=(self.record.series, self.record.snapshots),
                      wall=self._loop_wall())
@@ -201,20 +201,29 @@ class Simulation:
         os.replace(tmp, path)
         log.info("checkpoint at step %d -> %s", m.step_count, path)
 
+    @staticmethod
+    def read_checkpoint(path) -> dict:
+        """The state a checkpoint file holds (``state["scene"]`` is its scene's YAML)."""
+        with open(path, "rb") as fh:
+            return pickle.load(fh)
+
     @classmethod
     def from_checkpoint(cls, path, progress: bool = False, checkpoint_every: int = 0,
-                        checkpoint_seconds: float = 0.0):
-        """Rebuild a Simulation from a checkpoint; ``run()`` continues it."""
+                        checkpoint_seconds: float = 0.0, state: dict | None = None):
+        """Rebuild a Simulation from a checkpoint; ``run()`` continues it
+        (and checkpoints to ``path``). ``state``: the file's contents, if
+        the caller has read them already."""
         from .scene import scene_from_yaml
 
-        with open(path, "rb") as fh:
-            state = pickle.load(fh)
+        if state is None:
+            state = cls.read_checkpoint(path)
         sim = cls(scene_from_yaml(state["scene"]), progress=progress, checkpoint_every=checkpoint_every,
                   checkpoint_path=path, checkpoint_seconds=checkpoint_seconds)
         sim.wall_before = float(state.get("wall", 0.0))
         m = sim.model
         m.X[...] = state["X"]
         m.fluid.u[...] = state["u"]
+        m.fluid.set_potential_state(state.get("potential", {}))
         m.fluid.fft_count[:] = state["fft_count"]
         if state["tracers"] is not None:
             m.add_tracers(state["tracers"])
@@ -242,7 +251,7 @@ class Simulation:
             fail_where=failure.where if failure else "",
             dt=m.dt, steps=m.step_count, steps_planned=self.n_steps, restarted_at_step=self.start_step,
             steps_per_sample=self.every_sample,
-            wall_time=wall, setup_time=self.setup_time,
+            wall_time=wall, wall_before_restart=self.wall_before, setup_time=self.setup_time,
             steps_per_second=m.step_count / wall if wall > 0 else np.nan,
             complete_periods=len(pm),
             u_mean_definition=("mean of per-period means over complete periods" if len(pm)

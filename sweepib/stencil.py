@@ -10,24 +10,41 @@ from __future__ import annotations
 
 import numpy as np
 
-from .kernels.delta import interpolate_stencil, spread_stencil, stencil
+from .kernels.delta import (curl_interpolate_stencil, curl_spread_stencil, interpolate_stencil,
+                            spread_stencil, stencil, stencil_peskin)
 
 
 class PointStencil:
     """Node indices and weights of n points; ``at(X)`` recomputes them.
 
-    Preallocated once: a step allocates nothing here.
+    With ``slopes`` it is the divergence-free coupling's stencil instead:
+    Peskin's 4-point kernel and its slopes, which the ``curl_*`` operators
+    need (``spread`` / ``interpolate`` then use that kernel too). Preallocated once:
+    a step allocates nothing here.
     """
 
-    def __init__(self, grid, n: int):
+    def __init__(self, grid, n: int, slopes: bool = False):
         self.grid = grid
         self.I = np.empty((n, 8), np.int64)
         self.W = np.empty((n, 8))
+        self.D = np.empty((n, 8)) if slopes else None
 
     def at(self, X) -> "PointStencil":
         g = self.grid
-        stencil(X, g.x0, g.y0, g.h, g.nx, g.ny, self.I, self.W)
+        if self.D is None:
+            stencil(X, g.x0, g.y0, g.h, g.nx, g.ny, self.I, self.W)
+        else:
+            stencil_peskin(X, g.x0, g.y0, g.h, g.nx, g.ny, self.I, self.W, self.D)
         return self
+
+    def curl_spread(self, F, w: float, out) -> None:
+        """Add the adjoint of ``curl_interpolate`` of w * F onto the scalar out (ny, nx)."""
+        curl_spread_stencil(self.I, self.W, self.D, F, w, out)
+
+    def curl_interpolate(self, psi, mean, out):
+        """out (n, 2) <- mean + the curl of the stream function psi (ny, nx) at the points."""
+        curl_interpolate_stencil(self.I, self.W, self.D, psi, 1.0 / self.grid.h, mean, out)
+        return out
 
     def spread(self, F, w: float, out) -> None:
         """Add w * F (n, 2) onto out (2, ny, nx)."""

@@ -112,18 +112,18 @@ def _job_logging(path: Path):
         handler.close()
 
 
-def _restart_file(path: Path, job: Job, jlog) -> Path | None:
-    """``path`` if it is a restart file of this job's scene, else None."""
+def _restart_state(path: Path, job: Job, jlog) -> dict | None:
+    """The contents of ``path`` if it is a restart file of this job's scene
+    (read once: the run continues from them), else None."""
     if not path.exists():
         return None
-    import pickle
     from .scene import scene_from_yaml
+    from .simulation import Simulation
     try:
-        with open(path, "rb") as fh:
-            state = pickle.load(fh)
+        state = Simulation.read_checkpoint(path)
         if scene_from_yaml(state["scene"]).digest() == job.digest:
             jlog.info("resuming from %s at step %d", path.name, state["step"])
-            return path
+            return state
         jlog.warning("ignoring %s: it is of another scene", path.name)
     except Exception as exc:   # unreadable: start again, losing only that run's progress
         jlog.warning("ignoring unreadable restart file %s (%s)", path.name, exc)
@@ -149,13 +149,15 @@ def run_job(job: Job, layout: Layout, checkpoint_seconds: float = CHECKPOINT_SEC
         jlog.info("job %s (%s) of sweep %s, pid %d", job.digest, job.label(), layout.name, os.getpid())
         from . import io, simulate
         try:
+            state = _restart_state(ckpt, job, jlog)
             ds = simulate(job.scene, progress=False, checkpoint=ckpt, checkpoint_seconds=checkpoint_seconds,
-                          resume=_restart_file(ckpt, job, jlog))
+                          resume=None if state is None else ckpt, resume_state=state)
         except Exception as exc:  # a crash is a result of the sweep, not its end
             jlog.exception("run failed")
             ds = io.failed_dataset(job.scene, f"{type(exc).__name__}: {exc}")
         elapsed = _time.perf_counter() - t0
-        loop = float(ds.attrs.get("wall_time", math.nan))
+        # this worker's part of the loop (a resumed run's wall_time includes the earlier ones)
+        loop = float(ds.attrs.get("wall_time", math.nan)) - float(ds.attrs.get("wall_before_restart", 0.0))
         ds.attrs.update(job_sweep=layout.name, job_time=elapsed,
                         startup_time=elapsed - loop if math.isfinite(loop) else elapsed,
                         **{f"coord_{k}": v if isinstance(v, (int, float, str)) and not isinstance(v, bool)

@@ -103,10 +103,12 @@ def test_optional_fields_only_when_asked():
 
 def test_resumed_run_equals_uninterrupted(tmp_path):
     # FFTW_ESTIMATE plans are deterministic, so both processes use the same plan.
-    for mech in ("peristalsis", "neuromechanical"):
-        sc = _scene(mech, **{"grid.nx": 64, "grid.ny": 64, "time.periods": 0.1})
+    # the divergence-free coupling also keeps its stream function in the restart file
+    for mech, coupling in (("peristalsis", "delta"), ("neuromechanical", "delta"),
+                           ("neuromechanical", "divergence_free")):
+        sc = _scene(mech, **{"grid.nx": 64, "grid.ny": 64, "time.periods": 0.1, "solver.coupling": coupling})
         full = sweepib.simulate(sc)
-        ckpt = tmp_path / f"{mech}.ckpt"
+        ckpt = tmp_path / f"{mech}-{coupling}.ckpt"
         sim = Simulation(sc, checkpoint_every=100, checkpoint_path=ckpt)
         n_total = sim.n_steps
         assert n_total > 250
@@ -150,8 +152,10 @@ def test_early_stop_is_opt_in_and_recorded():
     assert a["steps"] < a["steps_planned"]
 
 
-@pytest.mark.parametrize("mech, tracers", [("peristalsis", True), ("neuromechanical", False)])
-def test_step_loop_allocates_nothing_that_grows(mech, tracers):
+@pytest.mark.parametrize("mech, tracers, coupling", [("peristalsis", True, "delta"),
+                                                     ("neuromechanical", False, "delta"),
+                                                     ("neuromechanical", False, "divergence_free")])
+def test_step_loop_allocates_nothing_that_grows(mech, tracers, coupling):
     """No buffer is allocated per step: traced memory grows by the same
     (tracemalloc's own) few hundred bytes over 50 and over 250 steps, and the
     largest transient is far below one grid row of fields (64 x 64 x 8 B =
@@ -162,7 +166,7 @@ def test_step_loop_allocates_nothing_that_grows(mech, tracers):
     from sweepib.model import Model
 
     def traced(steps):
-        m = Model(_scene(mech, **{"grid.nx": 64, "grid.ny": 64}))
+        m = Model(_scene(mech, **{"grid.nx": 64, "grid.ny": 64, "solver.coupling": coupling}))
         if tracers:
             m.add_tracers(m.X[::10] + [0.0, 1e-6])
         for _ in range(20):

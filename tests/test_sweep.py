@@ -303,6 +303,8 @@ def test_a_job_killed_mid_run_continues_from_its_restart_file(cube, tmp_path):
     assert "resuming from" in layout.log_file(a.digest).read_text()
     got, want = io.read(layout.job_file(a.digest)), io.read(reference / "wo" / "jobs" / f"{a.digest}.nc")
     assert got.attrs["restarted_at_step"] == 300 and want.attrs["restarted_at_step"] == 0
+    # start-up is this worker's time outside its own part of the loop (the loop time before the restart is not its)
+    assert 0 <= got.attrs["startup_time"] < got.attrs["job_time"]
     for name in ("u_section", "gap", "tether", "u_mean"):
         np.testing.assert_array_equal(got[name].values, want[name].values, err_msg=name)
 

@@ -9,6 +9,16 @@ phi(r) = (1 + cos(pi r / 2)) / 4 for |r| <= 2 the operators are
 
 and with w = ds / h**2 they are exact discrete adjoints:
 h**2 <spread F, u> = ds <F, interp u>.
+
+The divergence-free coupling (``solver.coupling: divergence_free``) moves
+the boundary in the curl of the interpolated stream function psi instead,
+
+    curl interp:  U[p] = mean(u) + sum_{j, i} psi[j, i] (phi(dx) phi'(dy), -phi'(dx) phi(dy)) / h
+
+(d = (X_p - x_node) / h, phi Peskin's 4-point kernel, C1 with a zero
+first moment), a continuously divergence-free field, and spreads
+its adjoint, the scalar g[j, i] += w (F_x phi(dx) phi'(dy) - F_y phi'(dx) phi(dy))
+with w = ds / h**3 (the fluid turns g into a discretely divergence-free force).
 """
 import math
 
@@ -37,6 +47,58 @@ def _axis(s, n):
     return (i0, i1, i2, i3), (0.25 * (1.0 + c), 0.25 * (1.0 + sn), 0.25 * (1.0 - c), 0.25 * (1.0 - sn))
 
 
+@njit(cache=True, inline="always")
+def _put(I, W, p, ix, iy, wx, wy):
+    """Row p of a stencil: x then y node indices and weights."""
+    for a in range(4):
+        I[p, a] = ix[a]
+        I[p, 4 + a] = iy[a]
+        W[p, a] = wx[a]
+        W[p, 4 + a] = wy[a]
+
+
+@njit(cache=True, inline="always")
+def _axis_peskin(s):
+    """Weights and slopes (per cell) of Peskin's 4-point kernel at the four
+    nodes of ``_axis``: with q = s - floor(s) in [0, 1) and
+    R = sqrt(1 + 4 q - 4 q^2), the distances 1+q, q, q-1, q-2 weigh
+    (3 - 2q - R) / 8, (3 - 2q + R) / 8, (1 + 2q + R) / 8, (1 + 2q - R) / 8.
+
+    The divergence-free coupling differentiates the kernel, so it needs
+    one that is C1 with a zero first moment (the slope of an interpolated
+    linear field is then exact; the cosine kernel's first moment varies
+    with the point, which makes that slope O(1) wrong). Its sum of squares
+    is 3/8 like the cosine kernel's, so the stable step is the same (the
+    cubic B-spline, second-order in the slope, has 1/2 at nodes and
+    diverges at that step: docs/coupling.md)."""
+    q = s - math.floor(s)
+    R = math.sqrt(1.0 + 4.0 * q - 4.0 * q * q)
+    dR = (2.0 - 4.0 * q) / R
+    w = ((3.0 - 2.0 * q - R) * 0.125, (3.0 - 2.0 * q + R) * 0.125,
+         (1.0 + 2.0 * q + R) * 0.125, (1.0 + 2.0 * q - R) * 0.125)
+    d = ((-2.0 - dR) * 0.125, (-2.0 + dR) * 0.125, (2.0 + dR) * 0.125, (2.0 - dR) * 0.125)
+    return w, d
+
+
+@njit(cache=True)
+def stencil_peskin(X, x0, y0, h, nx, ny, I, W, D):
+    """``stencil`` with Peskin's 4-point kernel, and its slopes
+    D[p, :4] / D[p, 4:] (d phi / d(X / h)) at the x / y nodes: the
+    divergence-free coupling's stencil."""
+    inv_h = 1.0 / h
+    for p in range(X.shape[0]):
+        sx = (X[p, 0] - x0) * inv_h
+        sy = (X[p, 1] - y0) * inv_h
+        ix, _ = _axis(sx, nx)
+        iy, _ = _axis(sy, ny)
+        wx, dx = _axis_peskin(sx)
+        wy, dy = _axis_peskin(sy)
+        _put(I, W, p, ix, iy, wx, wy)
+        for a in range(4):
+            D[p, a] = dx[a]
+            D[p, 4 + a] = dy[a]
+
+
 @njit(cache=True)
 def stencil(X, x0, y0, h, nx, ny, I, W):
     """The delta stencil of points X (n, 2), m, on an (ny, nx) grid:
@@ -48,11 +110,7 @@ def stencil(X, x0, y0, h, nx, ny, I, W):
     for p in range(X.shape[0]):
         ix, wx = _axis((X[p, 0] - x0) * inv_h, nx)
         iy, wy = _axis((X[p, 1] - y0) * inv_h, ny)
-        for a in range(4):
-            I[p, a] = ix[a]
-            I[p, 4 + a] = iy[a]
-            W[p, a] = wx[a]
-            W[p, 4 + a] = wy[a]
+        _put(I, W, p, ix, iy, wx, wy)
 
 
 @njit(cache=True)
@@ -87,6 +145,40 @@ def interpolate_stencil(I, W, u, out):
                 sy += u[1, j, i] * c
         out[p, 0] = sx
         out[p, 1] = sy
+
+
+@njit(cache=True)
+def curl_spread_stencil(I, W, D, F, w, out):
+    """Add w (F_x phi(dx) phi'(dy) - F_y phi'(dx) phi(dy)) onto the scalar
+    field out (ny, nx): the adjoint of ``curl_interpolate_stencil``."""
+    for p in range(I.shape[0]):
+        fx = F[p, 0] * w
+        fy = F[p, 1] * w
+        for b in range(4):
+            j = I[p, 4 + b]
+            wy = W[p, 4 + b]
+            dy = D[p, 4 + b]
+            for a in range(4):
+                out[j, I[p, a]] += fx * W[p, a] * dy - fy * D[p, a] * wy
+
+
+@njit(cache=True)
+def curl_interpolate_stencil(I, W, D, psi, inv_h, mean, out):
+    """out (n, 2) <- mean + curl of the stream function psi (ny, nx)
+    interpolated with the kernel: (d/dY, -d/dX) sum psi delta_h(X - x)."""
+    for p in range(I.shape[0]):
+        sx = 0.0
+        sy = 0.0
+        for b in range(4):
+            j = I[p, 4 + b]
+            wy = W[p, 4 + b]
+            dy = D[p, 4 + b]
+            for a in range(4):
+                q = psi[j, I[p, a]]
+                sx += q * W[p, a] * dy
+                sy += q * D[p, a] * wy
+        out[p, 0] = mean[0] + inv_h * sx
+        out[p, 1] = mean[1] - inv_h * sy
 
 
 @njit(cache=True)
@@ -134,6 +226,38 @@ def weight_matrices_reference(X, shape, x0, y0, h):
 def spread_reference(X, F, w, x0, y0, h, shape):
     wx, wy = weight_matrices_reference(X, shape, x0, y0, h)
     return w * np.einsum("pc,pj,pi->cji", F, wy, wx)
+
+
+def peskin_reference(r):
+    """Peskin's 4-point kernel and its slope at r (cells)."""
+    a = np.abs(np.asarray(r, dtype=float))
+    inner, outer = a <= 1.0, (a > 1.0) & (a < 2.0)
+    R_in = np.sqrt(np.clip(1 + 4 * a - 4 * a * a, 0, None))
+    R_out = np.sqrt(np.clip(-7 + 12 * a - 4 * a * a, 0, None))
+    phi = np.where(inner, (3 - 2 * a + R_in) / 8, np.where(outer, (5 - 2 * a - R_out) / 8, 0.0))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        dphi = np.where(inner, (-1 + (1 - 2 * a) / R_in) / 4,
+                        np.where(outer, (-1 - (3 - 2 * a) / R_out) / 4, 0.0))
+    return phi, np.sign(r) * dphi
+
+
+def curl_weights_reference(X, shape, x0, y0, h):
+    """Peskin's phi and phi' of (X_p - x_i)/h and (Y_p - y_j)/h."""
+    ny, nx = shape
+    px, dx = peskin_reference(-_periodic_distance(x0 + h * np.arange(nx), X[:, 0], nx * h) / h)
+    py, dy = peskin_reference(-_periodic_distance(y0 + h * np.arange(ny), X[:, 1], ny * h) / h)
+    return px, dx, py, dy
+
+
+def curl_spread_reference(X, F, w, x0, y0, h, shape):
+    px, dx, py, dy = curl_weights_reference(X, shape, x0, y0, h)
+    return w * (np.einsum("p,pj,pi->ji", F[:, 0], dy, px) - np.einsum("p,pj,pi->ji", F[:, 1], py, dx))
+
+
+def curl_interpolate_reference(X, psi, mean, x0, y0, h):
+    px, dx, py, dy = curl_weights_reference(X, psi.shape, x0, y0, h)
+    return np.column_stack([mean[0] + np.einsum("ji,pj,pi->p", psi, dy, px) / h,
+                            mean[1] - np.einsum("ji,pj,pi->p", psi, py, dx) / h])
 
 
 def interpolate_reference(X, u, x0, y0, h):

@@ -97,12 +97,63 @@ def _spectral_solve(r, lamx, lamy, gx, gy, gamma, delta, scale):
                 r[1, j, k] = wy - g2 * proj
 
 
+def _potential_solve(r, g, psi, lamx, lamy, gx, gy, gamma, delta, scale, h, fbar, with_force, mean):
+    """``_spectral_solve`` for the divergence-free coupling, in one pass.
+
+    Before the solve the force of the stream-function spreading is added:
+    f_hat = h (i gy, -i gx) g_hat / |g|^2 (the adjoint of psi_hat below,
+    discretely divergence-free) plus the mean force density fbar (2,) on the
+    zero mode; nothing if ``with_force`` is False. After it, the stream
+    function of the new velocity, psi_hat = h (-i gy w_x + i gx w_y) / |g|^2,
+    goes to psi (ny, 2 (nx//2 + 1), the float view; zero where g = 0), and
+    the mean velocity to mean (2,). g is the float view of g_hat, like r.
+    """
+    ny, nk = r.shape[1], r.shape[2] // 2
+    for j in prange(ny):
+        g2 = gy[j]
+        ly = lamy[j]
+        for i in range(nk):
+            b = scale / (gamma - delta * (lamx[i] + ly))
+            g1 = gx[i]
+            gg = g1 * g1 + g2 * g2
+            c = h / gg if gg > 0.0 else 0.0
+            k = 2 * i
+            rx, ix = r[0, j, k], r[0, j, k + 1]
+            ry, iy = r[1, j, k], r[1, j, k + 1]
+            if with_force:
+                gr, gi = g[j, k], g[j, k + 1]
+                rx -= c * g2 * gi
+                ix += c * g2 * gr
+                ry += c * g1 * gi
+                iy -= c * g1 * gr
+                if j == 0 and i == 0:
+                    rx += fbar[0] / scale
+                    ry += fbar[1] / scale
+            inv_gg = c / h
+            rx, ix, ry, iy = b * rx, b * ix, b * ry, b * iy
+            proj = (g1 * rx + g2 * ry) * inv_gg
+            rx -= g1 * proj
+            ry -= g2 * proj
+            proj = (g1 * ix + g2 * iy) * inv_gg
+            ix -= g1 * proj
+            iy -= g2 * proj
+            r[0, j, k], r[0, j, k + 1] = rx, ix
+            r[1, j, k], r[1, j, k + 1] = ry, iy
+            psi[j, k] = c * (g2 * ix - g1 * iy)
+            psi[j, k + 1] = c * (g1 * ry - g2 * rx)
+            if j == 0 and i == 0:
+                mean[0] = rx
+                mean[1] = ry
+
+
 # Each kernel twice: serial (prange runs as range), and row-parallel for a
 # run that asks for more than one thread (same results: no reductions).
 stage_rhs = njit(cache=True)(_stage_rhs)
 stage_rhs_parallel = njit(cache=True, parallel=True)(_stage_rhs)
 spectral_solve = njit(cache=True)(_spectral_solve)
 spectral_solve_parallel = njit(cache=True, parallel=True)(_spectral_solve)
+potential_solve = njit(cache=True)(_potential_solve)
+potential_solve_parallel = njit(cache=True, parallel=True)(_potential_solve)
 
 
 @njit(cache=True)
@@ -150,6 +201,20 @@ def spectral_solve_reference(r_hat, gx, gy, lamx, lamy, gamma, delta):
     gg = g1 ** 2 + g2 ** 2
     proj = np.where(gg > 0, (g1 * w[0] + g2 * w[1]) / np.where(gg > 0, gg, 1.0), 0.0)
     return np.stack([w[0] - g1 * proj, w[1] - g2 * proj])
+
+
+def potential_solve_reference(r_hat, g_hat, fbar, gx, gy, lamx, lamy, gamma, delta, h, n):
+    """(w_hat, psi_hat, mean) of ``potential_solve``, unscaled (w_hat the
+    transform of the new velocity, mean = w_hat[:, 0, 0].real / n)."""
+    g1 = np.broadcast_to(gx[None, :], g_hat.shape)
+    g2 = np.broadcast_to(gy[:, None], g_hat.shape)
+    gg = g1 ** 2 + g2 ** 2
+    c = np.where(gg > 0, h / np.where(gg > 0, gg, 1.0), 0.0)
+    r = r_hat + np.stack([1j * c * g2 * g_hat, -1j * c * g1 * g_hat])
+    r[:, 0, 0] += fbar * n
+    w = spectral_solve_reference(r, gx, gy, lamx, lamy, gamma, delta)
+    psi = c * (-1j * g2 * w[0] + 1j * g1 * w[1])
+    return w, psi, w[:, 0, 0].real / n
 
 
 def vorticity_reference(u, h):

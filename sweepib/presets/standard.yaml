@@ -4,7 +4,7 @@
 # Measured u_mean error at Wo = 1 against the 600^2 reference (grid ladder,
 # docs/accuracy.md): peristalsis +34 %, neuromechanical -53 %, impedance
 # |du| = 0.0005 U (its net flow is zero within ~0.005 U at every grid).
-# At Wo = 0.3, against 512^2: peristalsis +35 %, neuromechanical -41 %; at
+# At Wo = 0.3, against 600^2: peristalsis +37 %, neuromechanical -43 %; at
 # Wo = 16 the 2-period ladder measures a start-up transient (+27 % / -1 %, see
 # below). This does NOT meet a 5 % budget. The cheapest grid that does at Wo = 1 is
 # 512^2 (peristalsis alone: 384^2, 3.8 %), about 20-45 min per run on one
