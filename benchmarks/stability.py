@@ -168,22 +168,27 @@ class Prober:
                     self.warm_status = f"diverged: {f.reason}"
                     break
         self.warm_steps = m.step_count
-        self.warm_drift = self.mon.drift()[0]
+        self.warm_drift = self.drift()
         st = m.structure
         self.gap_min = float(np.linalg.norm(m.X[st.heart_top] - m.X[st.heart_bottom], axis=1).min()
                              / scene.structure.diameter)
         mech = m.mechanism
         self.k_active = float(mech.muscle.k.max()) if hasattr(mech, "muscle") else 0.0
         self.t0 = m.t
-        self.state = (m.fluid.u.copy(), m.X.copy(), copy.deepcopy(mech.state()))
+        self.state = (m.fluid.u.copy(), m.fluid.potential_state(), m.X.copy(), copy.deepcopy(mech.state()))
         self.steps = 0
+
+    def drift(self) -> float:
+        """Largest rigid-wall drift from its targets now, in tube diameters."""
+        return self.m.structure.rigid_drift(self.m.X)[0] / self.scene.structure.diameter
 
     def run(self, dt: float, n: int, span: float = 0.0):
         """(steps to failure or None, reason) after max(n steps, span periods) at dt from the start state."""
         n = max(n, math.ceil(span * self.scene.period / dt))
         m = self.m
-        u, X, mech_state = self.state
+        u, potential, X, mech_state = self.state
         m.fluid.u[...] = u
+        m.fluid.set_potential_state(potential)
         m.X[...] = X
         m.mechanism.set_state(copy.deepcopy(mech_state))
         m.dt = dt
@@ -283,7 +288,7 @@ def measure(p: dict) -> dict:
     r.update(dt_max=lo, dt_fail=hi, probes=probes, fail_steps=fail[0], fail_reason=fail[1])
     steps, reason = prober.run(prober.dt_auto, AUTO_FACTOR * HORIZON, 2 * p["span"])
     r.update(auto_ok=steps is None, auto_fail_steps=steps or 0, auto_reason=reason,
-             auto_drift=prober.mon.drift()[0])
+             auto_drift=prober.drift())
     t0_steps = int(round(prober.t0 / (2 * lo)))
     d = diverge_run(p, 2 * lo, t0_steps)
     r.update({f"x2_{k}": v for k, v in d.items()})

@@ -42,7 +42,8 @@ class Model:
         self.mechanism = get_mechanism(scene.mechanism.name)(scene, st)
         self.forces += self.mechanism.forces
         self.k_eff = effective_stiffness(self.forces, self.grid.h, st.ds,
-                                         getattr(self.mechanism, "k_muscle", 0.0))
+                                         getattr(self.mechanism, "k_muscle", 0.0),
+                                         divergence_free=scene.solver.coupling == "divergence_free")
         self.dt, self.steps_per_sample = choose_dt(scene, self.k_eff)
         self.t = 0.0
         self.step_count = 0

@@ -40,6 +40,13 @@ A_BEAM = 1.1      # at ds = h / 2; re-measured after the wall-junction fix (docs
 # at 0.3 x that law.
 A_BEAM_PASSIVE = 4.4
 A_MUSCLE = 0.45   # an envelope, not a fit: see docs/stability.md
+# The divergence-free coupling differentiates the kernel, which sees the
+# walls' short bending modes that the delta kernel smooths away: its beams
+# weigh 13-14x more (the 200-step bisection from rest at 384^2 and 512^2,
+# peristalsis and neuromechanical alike, limit 1.65e-5 s / 8.2e-6 s where the
+# delta law gives 3.75e-5 / 2.96e-5; tethers and springs as before:
+# docs/coupling.md). A_BEAM_DF = 14 replaces both beam weights there.
+A_BEAM_DF = 14.0
 
 
 def stable_dt(rho: float, h: float, k: float) -> float:
@@ -50,7 +57,8 @@ def stable_dt(rho: float, h: float, k: float) -> float:
     return C_INERTIAL * math.sqrt(rho * h / k)
 
 
-def effective_stiffness(forces, h: float, ds: float, k_muscle: float = 0.0) -> float:
+def effective_stiffness(forces, h: float, ds: float, k_muscle: float = 0.0,
+                        divergence_free: bool = False) -> float:
     """Effective point stiffness k_eff, N/m^3, of a model's force list.
 
     The stiffest tether (rigid walls, pericardium, moving targets) plus
@@ -58,7 +66,8 @@ def effective_stiffness(forces, h: float, ds: float, k_muscle: float = 0.0) -> f
     ``A_SPRING k / h^2`` and beams ``A_BEAM k / h^4 sqrt(h / 2 ds)``: the
     measured weights of the modes the delta kernel resolves. The largest wins.
     Beams on a wall with untethered points take ``A_BEAM_PASSIVE`` (measured
-    over long runs, not short probes).
+    over long runs, not short probes); under the divergence-free coupling
+    (``divergence_free``) every beam takes ``A_BEAM_DF``.
     """
     k_tether, k = 0.0, 0.0
     tethered = np.concatenate([f.idx for f in forces if isinstance(f, TargetForce)] + [np.zeros(0, np.int64)])
@@ -69,7 +78,7 @@ def effective_stiffness(forces, h: float, ds: float, k_muscle: float = 0.0) -> f
             k = max(k, A_SPRING * f.k / h ** 2)
         elif isinstance(f, BeamForce):
             passive = not np.isin(f.triples[:, 1], tethered).all()
-            a = A_BEAM_PASSIVE if passive else A_BEAM
+            a = A_BEAM_DF if divergence_free else A_BEAM_PASSIVE if passive else A_BEAM
             k = max(k, a * f.k / h ** 4 * math.sqrt(h / (2 * ds)))
     return max(k, k_tether + A_MUSCLE * k_muscle)
 

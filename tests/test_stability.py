@@ -152,3 +152,29 @@ def test_auto_outlasts_the_slow_passive_wall_instability():
     assert model.dt < 0.6 * old       # auto is below the step that failed ...
     ok = Simulation(sc).run()
     assert ok.attrs["status"] == "ok", ok.attrs["reason"]   # ... and outlasts the failure
+
+
+def test_divergence_free_beams_get_their_own_weight_and_auto_holds_at_384():
+    """Under the divergence-free coupling beams weigh A_BEAM_DF. At 384^2,
+    where that sets the step, 200 steps from rest at `dt: auto` stay
+    bounded, while the delta coupling's auto step, run with this coupling,
+    blows up within them (the limit the weight was measured from)."""
+    from sweepib.stability import A_BEAM, A_BEAM_DF, Monitor
+
+    over = {"grid.nx": 128, "grid.ny": 128, "structure.k_beam": 1e-17 * 4 ** 4}   # beam-limited
+    k = {c: Model(_scene(**over, **{"solver.coupling": c})).k_eff for c in ("delta", "divergence_free")}
+    assert k["divergence_free"] == pytest.approx(k["delta"] * A_BEAM_DF / A_BEAM)
+
+    kw = {"grid.nx": 384, "grid.ny": 384, "solver.coupling": "divergence_free"}
+    dt_delta = Model(_scene(**{**kw, "solver.coupling": "delta"})).dt
+    failures = {}
+    for label, extra in (("auto", {}), ("delta's step", {"time.dt": dt_delta})):
+        m = Model(_scene(**kw, **extra))
+        mon = Monitor(m.scene, m)
+        for i in range(200):
+            m.step()
+            if mon.check() is not None:
+                failures[label] = i + 1
+                break
+    assert "auto" not in failures and Model(_scene(**kw)).dt < 0.6 * dt_delta
+    assert failures.get("delta's step", 999) < 200

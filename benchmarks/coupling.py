@@ -1,0 +1,197 @@
+"""The two fluid-boundary couplings side by side (issue 5: trustworthy flow at Wo >= 4).
+
+The delta coupling moves the walls with the delta-kernel interpolant of the
+velocity, which is not divergence-free: the loop's lumen leaks
+(docs/settling.md). The divergence-free coupling (`solver.coupling:
+divergence_free`) moves them with the curl of the interpolated stream
+function and spreads the adjoint. This measures, in one process each:
+
+1. cost: thread time of one neuromechanical step under each coupling at
+   128^2, 256^2 and 512^2, interleaved blocks, median ratio;
+2. lumen and settling: both mechanisms at Wo = 1, 4, 16 for 12 periods from
+   rest, 128 x 80 cells (the cropped box), under each coupling;
+3. accuracy: the Wo = 1 grid ladder (full box, 2 periods, as in
+   docs/accuracy.md) under the divergence-free coupling, against the 600^2
+   delta-coupling references of results/reference/ and the delta ladder.
+
+Writes docs/coupling.md (hand-written findings below its marker are kept)
+and results/bench/coupling*.nc.
+
+    .venv/bin/python benchmarks/coupling.py [--jobs 2] [--periods 12] [--grids 128 256 384]
+                                            [--no-cost] [--retry-failed] [--analyse-only]
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+from settling import lumen_table  # noqa: E402
+
+from sweepib import io  # noqa: E402
+from sweepib.scene import load_scene  # noqa: E402
+from sweepib.sweep import gather, run_sweep  # noqa: E402
+
+SCENES = {m: str(ROOT / "sweeps" / "scenes" / f"{m}.yaml") for m in ("peristalsis", "neuromechanical")}
+OUT = ROOT / "results" / "bench"
+COUPLINGS = ["delta", "divergence_free"]
+COST_GRIDS = (128, 256, 512)
+
+
+def sweeps(periods: float, grids) -> dict:
+    common = {"outputs.boundary": False}
+    return {
+        "coupling-settling": {"name": "coupling-settling", "scenes": {"mechanism": SCENES}, "preset": "none",
+                              "set": {**common, "grid.nx": 128, "grid.ny": 80, "grid.ly": 3.125e-4,
+                                      "time.periods": periods},
+                              "grid": {"fluid.wo": [1.0, 4.0, 16.0], "solver.coupling": COUPLINGS}},
+        "coupling-ladder": {"name": "coupling-ladder", "scenes": {"mechanism": SCENES}, "preset": "none",
+                            "set": {**common, "fluid.wo": 1.0, "time.periods": 2,
+                                    "solver.coupling": "divergence_free"},
+                            "zip": [{"grid.nx": list(grids), "grid.ny": list(grids)}]},
+    }
+
+
+def step_cost(repeats: int = 7, block: int = 20) -> list[dict]:
+    """Median thread time per neuromechanical step of each coupling, blocks
+    of ``block`` steps interleaved ``repeats`` times (noise hits both)."""
+    from sweepib.model import Model
+
+    rows = []
+    for n in COST_GRIDS:
+        models = {c: Model(load_scene(SCENES["neuromechanical"], **{"grid.nx": n, "grid.ny": n,
+                                                                     "solver.coupling": c}))
+                  for c in COUPLINGS}
+        for m in models.values():     # compile, plan, warm the caches
+            for _ in range(5):
+                m.step()
+        times = {c: [] for c in COUPLINGS}
+        for _ in range(repeats):
+            for c, m in models.items():
+                t0 = time.thread_time()
+                for _ in range(block):
+                    m.step()
+                times[c].append((time.thread_time() - t0) / block)
+        med = {c: float(np.median(v)) for c, v in times.items()}
+        ratios = np.array(times["divergence_free"]) / np.array(times["delta"])
+        rows.append(dict(n=n, delta=med["delta"], df=med["divergence_free"], ratio=float(np.median(ratios)),
+                         lo=float(ratios.min()), hi=float(ratios.max()),
+                         ffts=[models[c].fluid.fft_count for c in COUPLINGS]))
+    return rows
+
+
+def cost_table(rows) -> list[str]:
+    lines = ["| grid | delta step (ms) | divergence-free step (ms) | ratio, median (min–max of 7 blocks) |",
+             "|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| {r['n']}² | {1e3 * r['delta']:.2f} | {1e3 * r['df']:.2f} | "
+                     f"{r['ratio']:.2f} ({r['lo']:.2f}–{r['hi']:.2f}) |")
+    return lines + [""]
+
+
+def settling_table(cube) -> list[str]:
+    """Per mechanism, Wo and coupling: per-period means, the mean of the last
+    third of the periods, and the lumen change at the end."""
+    lines = ["| mechanism | Wo | coupling | per-period u/U | mean of the last third | lumen change at the end | "
+             "wall time (s) |", "|---|---|---|---|---|---|---|"]
+    for mech in cube.mechanism.values:
+        for wo in cube.wo.values:
+            for c in cube.coupling.values:
+                x = cube.sel(mechanism=mech, wo=wo, coupling=c)
+                if str(x.status.values) != "ok":
+                    lines.append(f"| {mech} | {wo:g} | {c} | {x.status.values}: {x.reason.values} | – | – | – |")
+                    continue
+                m = x.u_pulse.values
+                m = m[np.isfinite(m)]
+                late = float(np.mean(m[-(len(m) // 3):]))
+                lines.append(f"| {mech} | {wo:g} | {c} | {', '.join(f'{v:.2f}' for v in m)} | {late:.3f} | "
+                             f"{float(x.lumen_change):+.2%} | {float(x.wall_time):.0f} |")
+    return lines + [""]
+
+
+def ladder_table(cube) -> list[str]:
+    """The divergence-free ladder against the 600^2 delta references and the
+    delta ladder's u_mean at the same grid (results/bench/accuracy/grid)."""
+    refs = {m: io.read(ROOT / "results" / "reference" / f"{m}_600_wo1.nc") for m in SCENES}
+    grid_nc = OUT / "accuracy" / "grid.nc"
+    delta = io.read(grid_nc) if grid_nc.exists() else None
+    lines = ["| mechanism | grid | divergence-free u_mean | error vs 600² delta | delta u_mean (same grid) | "
+             "its error | lumen change (divergence-free) | wall time (s) |", "|---|---|---|---|---|---|---|---|"]
+    for mech in cube.mechanism.values:
+        ref = float(refs[str(mech)].u_mean)
+        for nx in cube.nx.values:
+            x = cube.sel(mechanism=mech, nx=nx)
+            d = (float(delta.u_mean.sel(mechanism=mech, nx=nx))
+                 if delta is not None and nx in delta.nx.values else np.nan)
+            if str(x.status.values) != "ok":
+                lines.append(f"| {mech} | {nx}² | {x.status.values} | – | {d:.4f} | – | – | – |")
+                continue
+            u = float(x.u_mean)
+            lines.append(f"| {mech} | {nx}² | {u:.4f} | {(u - ref) / abs(ref):+.1%} | {d:.4f} | "
+                         f"{(d - ref) / abs(ref):+.1%} | {float(x.lumen_change):+.2%} | {float(x.wall_time):.0f} |")
+        lines.append(f"| {mech} | 600² reference (delta) | – | – | {ref:.4f} | – | – | – |")
+    return lines + [""]
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--periods", type=float, default=12, help="periods of the settling runs")
+    ap.add_argument("--grids", nargs="+", type=int, default=[128, 256, 384], help="Wo = 1 ladder")
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--analyse-only", action="store_true")
+    ap.add_argument("--no-cost", action="store_true", help="skip the step-cost part")
+    ap.add_argument("--retry-failed", action="store_true", help="rerun jobs that diverged (after a law change)")
+    args = ap.parse_args()
+    specs = sweeps(args.periods, args.grids)
+    lines = ["# Coupling: delta kernel against divergence-free", "",
+             f"Command: `.venv/bin/python benchmarks/coupling.py --periods {args.periods:g} --grids "
+             f"{' '.join(map(str, args.grids))}` (jobs under `results/bench/coupling-*/`, resumable; cubes "
+             "`results/bench/coupling-*.nc`). f = 1 Hz, dt auto, runs from rest.", ""]
+    cost_nc = OUT / "coupling-cost.nc"
+    if not (args.analyse_only or args.no_cost):
+        import xarray as xr
+
+        rows = step_cost()
+        xr.Dataset({k: ("grid", [r[k] for r in rows]) for k in ("delta", "df", "ratio", "lo", "hi")},
+                   coords={"grid": [r["n"] for r in rows]},
+                   attrs={"what": "thread time per neuromechanical step (s), median of 7 interleaved "
+                                  "20-step blocks; ratio divergence_free / delta"}).to_netcdf(cost_nc)
+    if cost_nc.exists():
+        import xarray as xr
+
+        c = xr.open_dataset(cost_nc)
+        rows = [dict(n=int(n), **{k: float(c[k].sel(grid=n)) for k in ("delta", "df", "ratio", "lo", "hi")})
+                for n in c.grid.values]
+        lines += ["## Cost of a step (neuromechanical, full box, one thread)", "",
+                  "The divergence-free step adds one forward transform (the spread scalar) and one "
+                  "inverse (the stream function) per stage, 12 real transforms instead of 8, and the "
+                  "kernel slopes.", ""] + cost_table(rows)
+    for name, spec in specs.items():
+        if not args.analyse_only:
+            run_sweep(spec, results=OUT, n_jobs=args.jobs, retry_failed=args.retry_failed)
+        cube = io.read(gather(spec, results=OUT))
+        if name == "coupling-settling":
+            lines += [f"## Lumen and settling: {args.periods:g} periods, 128 x 80 cells (cropped box)", "",
+                      "The loop's fluid is a closed region of an incompressible flow: its lumen area is "
+                      "conserved, so its change is the walls' volume error.", ""]
+            lines += settling_table(cube)
+            lines += ["Lumen change at t/T = 1, 2, 4, 8:", ""] + lumen_table(cube)
+        else:
+            lines += [f"## Wo = 1 grid ladder, {spec['set']['time.periods']} periods, full box", ""]
+            lines += ladder_table(cube)
+    page = ROOT / "docs" / "coupling.md"
+    marker = "<!-- coupling-tables:end -->"
+    old = page.read_text() if page.exists() else ""
+    page.write_text("\n".join(lines) + "\n" + marker + (old.split(marker, 1)[1] if marker in old else "\n"))
+    print(page)
+
+
+if __name__ == "__main__":
+    main()
