@@ -27,24 +27,30 @@ from numba import njit
 
 
 @njit(cache=True, inline="always")
+def _nodes(s, n):
+    """The four periodic node indices floor(s) - 1 ... floor(s) + 2 along
+    one axis of n nodes for a coordinate s in cells (one modulo, not four)."""
+    i0 = (math.floor(s) - 1) % n
+    i1 = i0 + 1 if i0 + 1 < n else i0 + 1 - n
+    i2 = i1 + 1 if i1 + 1 < n else i1 + 1 - n
+    i3 = i2 + 1 if i2 + 1 < n else i2 + 1 - n
+    return (i0, i1, i2, i3)
+
+
+@njit(cache=True, inline="always")
 def _axis(s, n):
     """The four periodic node indices and kernel weights along one axis for
     a coordinate s in cells.
 
     With r = s - base in [1, 2) the four distances are r, r-1, r-2, r-3 and
     cos(pi (r - k) / 2) cycles through c, s, -c, -s (c = cos, s = sin of
-    pi r / 2): one sine and one cosine instead of four cosines; one modulo
-    instead of four.
+    pi r / 2): one sine and one cosine instead of four cosines.
     """
     base = math.floor(s) - 1
     theta = 0.5 * math.pi * (s - base)
     c = math.cos(theta)
     sn = math.sin(theta)
-    i0 = base % n
-    i1 = i0 + 1 if i0 + 1 < n else i0 + 1 - n
-    i2 = i1 + 1 if i1 + 1 < n else i1 + 1 - n
-    i3 = i2 + 1 if i2 + 1 < n else i2 + 1 - n
-    return (i0, i1, i2, i3), (0.25 * (1.0 + c), 0.25 * (1.0 + sn), 0.25 * (1.0 - c), 0.25 * (1.0 - sn))
+    return _nodes(s, n), (0.25 * (1.0 + c), 0.25 * (1.0 + sn), 0.25 * (1.0 - c), 0.25 * (1.0 - sn))
 
 
 @njit(cache=True, inline="always")
@@ -89,11 +95,9 @@ def stencil_peskin(X, x0, y0, h, nx, ny, I, W, D):
     for p in range(X.shape[0]):
         sx = (X[p, 0] - x0) * inv_h
         sy = (X[p, 1] - y0) * inv_h
-        ix, _ = _axis(sx, nx)
-        iy, _ = _axis(sy, ny)
         wx, dx = _axis_peskin(sx)
         wy, dy = _axis_peskin(sy)
-        _put(I, W, p, ix, iy, wx, wy)
+        _put(I, W, p, _nodes(sx, nx), _nodes(sy, ny), wx, wy)
         for a in range(4):
             D[p, a] = dx[a]
             D[p, 4 + a] = dy[a]
