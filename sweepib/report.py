@@ -553,7 +553,8 @@ def build_report(wo="sweeps/wo.yaml", freq="sweeps/freq.yaml", *, preset: str | 
                     for m in wo_cube.mechanism.values.tolist()],
                    caption="Change of the loop's lumen area over each run. The flow conserves it, so a loss is "
                            "fluid leaking through the immersed walls; where it is large (neuromechanical at high "
-                           "Wo) u_mean is a start-up value that longer runs do not keep (docs/settling.md).")
+                           "Wo) u_mean is a start-up value that longer runs do not keep (docs/settling.md); "
+                           "`solver.coupling: divergence_free` keeps the lumen (docs/coupling.md).")
 
     page.h(2, "Mean flow against beat frequency")
     if fq_cube is None:

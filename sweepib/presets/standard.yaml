@@ -10,7 +10,9 @@
 # 512^2 (peristalsis alone: 384^2, 3.8 %), about 20-45 min per run on one
 # core, because the flow depends on resolving the 0.2 d gap at peak
 # contraction (1.8 cells here, 7.2 at 512^2). 256^2 gives peristalsis +21 %,
-# neuromechanical -23 % at about 10x the cost of this preset.
+# neuromechanical -23 % at about 10x the cost of this preset. With
+# solver.coupling: divergence_free, 384^2 is within 5 % for both (+2.7 %,
+# +1.1 %; docs/coupling.md).
 # Time-step error at 128^2: < 0.03 %.
 # Run length (docs/settling.md): peristalsis settles within 0.1 U in 1-2
 # periods at every Wo. Neuromechanical at Wo >= 4 does not settle: the loop
