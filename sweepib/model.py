@@ -41,9 +41,9 @@ class Model:
             self.forces.append(BeamForce(st.beams, st.beam_C0, sp.k_beam, st.ds))
         self.mechanism = get_mechanism(scene.mechanism.name)(scene, st)
         self.forces += self.mechanism.forces
+        self.divergence_free = scene.solver.coupling == "divergence_free"
         self.k_eff = effective_stiffness(self.forces, self.grid.h, st.ds,
-                                         getattr(self.mechanism, "k_muscle", 0.0),
-                                         divergence_free=scene.solver.coupling == "divergence_free")
+                                         getattr(self.mechanism, "k_muscle", 0.0), self.divergence_free)
         self.dt, self.steps_per_sample = choose_dt(scene, self.k_eff)
         self.t = 0.0
         self.step_count = 0
@@ -55,7 +55,6 @@ class Model:
         self.F = np.zeros((n, 2))
         self._dX = np.zeros((n, 2))
         self._w = st.ds / self.grid.h ** 2
-        self.divergence_free = scene.solver.coupling == "divergence_free"
         self._at_X = PointStencil(self.grid, n, self.divergence_free)   # of X (and of X_half: _at_half)
         self._at_half = PointStencil(self.grid, n, self.divergence_free)
         through = self._curl_spread_through if self.divergence_free else self._spread_through
