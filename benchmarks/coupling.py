@@ -10,7 +10,8 @@ function and spreads the adjoint. This measures, in one process each:
    128^2, 256^2 and 512^2, interleaved blocks, median ratio;
 2. lumen and settling: both mechanisms at Wo = 1, 4, 16 for 12 periods from
    rest, 128 x 80 cells (the cropped box), under each coupling;
-3. the settled flow at Wo = 16 on 256 x 160 against the 128 x 80 runs;
+3. the settled flow at Wo = 16 on 256 x 160 against the 128 x 80 runs, and
+   the velocity's grid-scale energy there under each coupling;
 4. accuracy: the Wo = 1 grid ladder (full box, 2 periods, as in
    docs/accuracy.md) under the divergence-free coupling, against the 600^2
    delta-coupling references of results/reference/ and the delta ladder.
@@ -90,6 +91,27 @@ def step_cost(repeats: int = 7, block: int = 20) -> list[dict]:
                          lo=float(ratios.min()), hi=float(ratios.max()),
                          ffts=[models[c].fluid.fft_count for c in COUPLINGS]))
     return rows
+
+
+def grid_scale_energy(periods: float = 1.5) -> dict:
+    """Fraction of the velocity's energy at |k h| > 3 pi / 4 (either axis)
+    after ``periods`` of peristalsis at Wo = 16, 128 x 80, per coupling,
+    and max |u| (m/s): how much grid-scale content each coupling carries."""
+    from sweepib.model import Model
+
+    out = {}
+    for c in COUPLINGS:
+        m = Model(load_scene(SCENES["peristalsis"], **{"grid.nx": 128, "grid.ny": 80, "grid.ly": 3.125e-4,
+                                                       "fluid.wo": 16.0, "solver.coupling": c}))
+        for _ in range(int(round(periods * m.scene.period / m.dt))):
+            m.step()
+        ny, nx = m.grid.shape
+        E = (np.abs(np.fft.rfft2(m.fluid.u, axes=(1, 2))) ** 2).sum(0)
+        kx = np.abs(np.fft.rfftfreq(nx) * 2 * np.pi)[None, :]
+        ky = np.abs(np.fft.fftfreq(ny) * 2 * np.pi)[:, None]
+        high = (kx > 0.75 * np.pi) | (ky > 0.75 * np.pi)
+        out[c] = (float(E[high].sum() / E.sum()), float(np.abs(m.fluid.u).max()))
+    return out
 
 
 def cost_table(rows) -> list[str]:
@@ -196,6 +218,23 @@ def main():
                   "The divergence-free step adds one forward transform (the spread scalar) and one "
                   "inverse (the stream function) per stage, 12 real transforms instead of 8, and the "
                   "kernel slopes.", ""] + cost_table(rows)
+    grid_nc = OUT / "coupling-gridscale.nc"
+    if not (args.analyse_only or args.no_cost):
+        import xarray as xr
+
+        g = grid_scale_energy()
+        xr.Dataset({"high_k_fraction": ("coupling", [g[c][0] for c in COUPLINGS]),
+                    "max_speed": ("coupling", [g[c][1] for c in COUPLINGS])}, coords={"coupling": COUPLINGS},
+                   attrs={"what": "peristalsis, Wo 16, 128 x 80, t = 1.5 T: energy fraction at |k h| > 3 pi/4, "
+                                  "max |u| m/s"}).to_netcdf(grid_nc)
+    if grid_nc.exists():
+        import xarray as xr
+
+        g = xr.open_dataset(grid_nc)
+        lines += ["## Grid-scale content (peristalsis, Wo = 16, 128 x 80, t = 1.5 T)", "",
+                  "| coupling | energy at \|k h\| > 3π/4 | max \|u\| (m/s) |", "|---|---|---|"]
+        lines += [f"| {c} | {float(g.high_k_fraction.sel(coupling=c)):.1%} | {float(g.max_speed.sel(coupling=c)):.3g} |"
+                  for c in COUPLINGS] + [""]
     for name, spec in specs.items():
         if not args.analyse_only:
             run_sweep(spec, results=OUT, n_jobs=args.jobs, retry_failed=args.retry_failed)
