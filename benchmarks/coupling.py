@@ -10,8 +10,9 @@ function and spreads the adjoint. This measures, in one process each:
    128^2, 256^2 and 512^2, interleaved blocks, median ratio;
 2. lumen and settling: both mechanisms at Wo = 1, 4, 16 for 12 periods from
    rest, 128 x 80 cells (the cropped box), under each coupling;
-3. the settled flow at Wo = 16 on 256 x 160 against the 128 x 80 runs, and
-   the velocity's grid-scale energy there under each coupling;
+3. the settled flow at Wo = 16 on 256 x 160 (8 periods) and 384 x 240
+   (4 periods) against the 128 x 80 runs, and the velocity's grid-scale
+   energy there under each coupling;
 4. accuracy: the Wo = 1 grid ladder (full box, 2 periods, as in
    docs/accuracy.md) under the divergence-free coupling, against the 600^2
    delta-coupling references of results/reference/ and the delta ladder.
@@ -58,6 +59,10 @@ def sweeps(periods: float, grids) -> dict:
         "coupling-wo16": {"name": "coupling-wo16", "scenes": {"mechanism": SCENES}, "preset": "none",
                           "set": {**common, "grid.nx": 256, "grid.ny": 160, "grid.ly": 3.125e-4,
                                   "fluid.wo": 16.0, "time.periods": 8, "solver.coupling": "divergence_free"}},
+        # and on 384 x 240 (4 periods: its beams set dt = 1.0e-5 s)
+        "coupling-wo16-384": {"name": "coupling-wo16-384", "scenes": {"mechanism": SCENES}, "preset": "none",
+                              "set": {**common, "grid.nx": 384, "grid.ny": 240, "grid.ly": 3.125e-4,
+                                      "fluid.wo": 16.0, "time.periods": 4, "solver.coupling": "divergence_free"}},
         "coupling-ladder": {"name": "coupling-ladder", "scenes": {"mechanism": SCENES}, "preset": "none",
                             "set": {**common, "fluid.wo": 1.0, "time.periods": 2,
                                     "solver.coupling": "divergence_free"},
@@ -143,20 +148,20 @@ def settling_table(cube) -> list[str]:
     return lines + [""]
 
 
-def wo16_table(cube, coarse) -> list[str]:
-    """Per mechanism: per-period means at 256 x 160 and the means of periods
-    3-8 there and in the 128 x 80 run (coupling-settling)."""
-    lines = ["| mechanism | per-period u/U, 256 x 160 | mean of periods 3–8: 256 x 160 | 128 x 80 | "
-             "lumen change, 256 x 160 |", "|---|---|---|---|---|"]
+def wo16_table(cube, coarse, nx, ny) -> list[str]:
+    """Per mechanism: per-period means on the finer grid and the means of
+    periods 3 to the last there and in the 128 x 80 run (coupling-settling)."""
+    lines = [f"| mechanism | per-period u/U, {nx} x {ny} | mean of periods 3–last: {nx} x {ny} | 128 x 80 | "
+             f"lumen change, {nx} x {ny} |", "|---|---|---|---|---|"]
     for mech in cube.mechanism.values:
         x = cube.sel(mechanism=mech)
-        c = coarse.sel(mechanism=mech, wo=16.0, coupling="divergence_free").u_pulse.values[2:8]
+        m = x.u_pulse.values
+        m = m[np.isfinite(m)]
+        c = coarse.sel(mechanism=mech, wo=16.0, coupling="divergence_free").u_pulse.values[2:max(len(m), 3)]
         if str(x.status.values) != "ok":
             lines.append(f"| {mech} | {x.status.values}: {x.reason.values} | – | {np.mean(c):.3f} | – |")
             continue
-        m = x.u_pulse.values
-        m = m[np.isfinite(m)]
-        lines.append(f"| {mech} | {', '.join(f'{v:.2f}' for v in m)} | {np.mean(m[2:8]):.3f} | {np.mean(c):.3f} | "
+        lines.append(f"| {mech} | {', '.join(f'{v:.2f}' for v in m)} | {np.mean(m[2:]):.3f} | {np.mean(c):.3f} | "
                      f"{float(x.lumen_change):+.2%} |")
     return lines + [""]
 
@@ -245,9 +250,11 @@ def main():
                       "conserved, so its change is the walls' volume error.", ""]
             lines += settling_table(cube)
             lines += ["Lumen change at t/T = 1, 2, 4, 8:", ""] + lumen_table(cube)
-        elif name == "coupling-wo16":
-            lines += ["## Settled flow at Wo = 16 on a finer grid: 256 x 160, 8 periods, divergence-free", ""]
-            lines += wo16_table(cube, io.read(OUT / "coupling-settling.nc"))
+        elif name.startswith("coupling-wo16"):
+            s = spec["set"]
+            lines += [f"## Settled flow at Wo = 16 on a finer grid: {s['grid.nx']} x {s['grid.ny']}, "
+                      f"{s['time.periods']} periods, divergence-free", ""]
+            lines += wo16_table(cube, io.read(OUT / "coupling-settling.nc"), s["grid.nx"], s["grid.ny"])
         else:
             lines += [f"## Wo = 1 grid ladder, {spec['set']['time.periods']} periods, full box", ""]
             lines += ladder_table(cube)
