@@ -60,7 +60,8 @@ class Model:
         through = self._curl_spread_through if self.divergence_free else self._spread_through
         self._force_half = through(self._at_half)
         self._force_now = through(self._at_X)
-        self._force_now_delta = self._spread_through(self._at_X)        # pressure output
+        # the pressure output always spreads with the delta callback
+        self._force_now_delta = self._spread_through(self._at_X) if self.divergence_free else self._force_now
         self.tracers = None
         self.mechanism.update(0.0, self.X)
 
