@@ -13,7 +13,9 @@ function and spreads the adjoint. This measures, in one process each:
 3. the settled flow at Wo = 16 on 256 x 160 (8 periods) and 384 x 240
    (4 periods) against the 128 x 80 runs, and the velocity's grid-scale
    energy there under each coupling;
-4. accuracy: the Wo = 1 grid ladder (full box, 2 periods, as in
+4. peristalsis again (2. and 3.) with a wave that keeps the loop's lumen
+   (`mechanism.conserve_lumen`), which sealed walls can follow;
+5. accuracy: the Wo = 1 grid ladder (full box, 2 periods, as in
    docs/accuracy.md) under the divergence-free coupling, against the 600^2
    delta-coupling references of results/reference/ and the delta ladder.
 
@@ -40,7 +42,7 @@ from settling import lumen_table  # noqa: E402
 
 from sweepib import io  # noqa: E402
 from sweepib.scene import load_scene  # noqa: E402
-from sweepib.sweep import gather, run_sweep  # noqa: E402
+from sweepib.sweep import gather, rehash, run_sweep  # noqa: E402
 
 SCENES = {m: str(ROOT / "sweeps" / "scenes" / f"{m}.yaml") for m in ("peristalsis", "neuromechanical")}
 OUT = ROOT / "results" / "bench"
@@ -50,6 +52,7 @@ COST_GRIDS = (128, 256, 512)
 
 def sweeps(periods: float, grids) -> dict:
     common = {"outputs.boundary": False}
+    conserve = {"peristalsis": SCENES["peristalsis"]}
     return {
         "coupling-settling": {"name": "coupling-settling", "scenes": {"mechanism": SCENES}, "preset": "none",
                               "set": {**common, "grid.nx": 128, "grid.ny": 80, "grid.ly": 3.125e-4,
@@ -63,6 +66,17 @@ def sweeps(periods: float, grids) -> dict:
         "coupling-wo16-384": {"name": "coupling-wo16-384", "scenes": {"mechanism": SCENES}, "preset": "none",
                               "set": {**common, "grid.nx": 384, "grid.ny": 240, "grid.ly": 3.125e-4,
                                       "fluid.wo": 16.0, "time.periods": 4, "solver.coupling": "divergence_free"}},
+        # the SPEC's wave shrinks the lumen by 2 %, which sealed walls cannot follow: the same runs
+        # (peristalsis) with targets that keep it (mechanism.conserve_lumen), and Wo = 16 on 256 x 160
+        "coupling-conserve": {"name": "coupling-conserve", "scenes": {"mechanism": conserve}, "preset": "none",
+                              "set": {**common, "grid.nx": 128, "grid.ny": 80, "grid.ly": 3.125e-4,
+                                      "time.periods": periods, "mechanism.conserve_lumen": True},
+                              "grid": {"fluid.wo": [1.0, 4.0, 16.0], "solver.coupling": COUPLINGS}},
+        "coupling-conserve-wo16": {"name": "coupling-conserve-wo16", "scenes": {"mechanism": conserve},
+                                   "preset": "none",
+                                   "set": {**common, "grid.nx": 256, "grid.ny": 160, "grid.ly": 3.125e-4,
+                                           "fluid.wo": 16.0, "time.periods": 6, "mechanism.conserve_lumen": True},
+                                   "grid": {"solver.coupling": COUPLINGS}},
         "coupling-ladder": {"name": "coupling-ladder", "scenes": {"mechanism": SCENES}, "preset": "none",
                             "set": {**common, "fluid.wo": 1.0, "time.periods": 2,
                                     "solver.coupling": "divergence_free"},
@@ -166,6 +180,24 @@ def wo16_table(cube, coarse, nx, ny) -> list[str]:
     return lines + [""]
 
 
+def conserve_wo16_table(cube, coarse) -> list[str]:
+    """Per coupling: per-period means at Wo = 16 on 256 x 160 and the means of
+    periods 3 to the last there and on 128 x 80 (both with conserve_lumen)."""
+    lines = ["| coupling | per-period u/U, 256 x 160 | mean of periods 3–last | same periods, 128 x 80 | "
+             "spread of those periods (max − min) / mean, 256 x 160 | lumen change |", "|---|---|---|---|---|---|"]
+    for c in cube.coupling.values:
+        x = cube.sel(mechanism="peristalsis", coupling=c)
+        if str(x.status.values) != "ok":
+            lines.append(f"| {c} | {x.status.values}: {x.reason.values} | – | – | – | – |")
+            continue
+        m = x.u_pulse.values
+        m = m[np.isfinite(m)]
+        k = coarse.sel(mechanism="peristalsis", wo=16.0, coupling=c).u_pulse.values[2:len(m)]
+        lines.append(f"| {c} | {', '.join(f'{v:.2f}' for v in m)} | {np.mean(m[2:]):.3f} | {np.mean(k):.3f} | "
+                     f"{np.ptp(m[2:]) / np.mean(m[2:]):.1%} | {float(x.lumen_change):+.2%} |")
+    return lines + [""]
+
+
 def ladder_table(cube) -> list[str]:
     """The divergence-free ladder against the 600^2 delta references and the
     delta ladder's u_mean at the same grid (results/bench/accuracy/grid)."""
@@ -243,6 +275,7 @@ def main():
     for name, spec in specs.items():
         if not args.analyse_only:
             run_sweep(spec, results=OUT, n_jobs=args.jobs, retry_failed=args.retry_failed)
+        rehash(spec, results=OUT)   # (run_sweep does it too) job files made before a scene key was added
         cube = io.read(gather(spec, results=OUT))
         if name == "coupling-settling":
             lines += [f"## Lumen and settling: {args.periods:g} periods, 128 x 80 cells (cropped box)", "",
@@ -250,6 +283,16 @@ def main():
                       "conserved, so its change is the walls' volume error.", ""]
             lines += settling_table(cube)
             lines += ["Lumen change at t/T = 1, 2, 4, 8:", ""] + lumen_table(cube)
+        elif name == "coupling-conserve":
+            lines += [f"## Peristalsis with a lumen-keeping wave (`mechanism.conserve_lumen`): {args.periods:g} "
+                      "periods, 128 x 80", "",
+                      "The SPEC's wave takes 2 % of the lumen while it is on the heart; with "
+                      "`conserve_lumen` the rest of the section widens by the same area.", ""]
+            lines += settling_table(cube)
+            lines += ["Lumen change at t/T = 1, 2, 4, 8:", ""] + lumen_table(cube)
+        elif name == "coupling-conserve-wo16":
+            lines += ["## Lumen-keeping wave at Wo = 16 on 256 x 160, 6 periods", ""]
+            lines += conserve_wo16_table(cube, io.read(OUT / "coupling-conserve.nc"))
         elif name.startswith("coupling-wo16"):
             s = spec["set"]
             lines += [f"## Settled flow at Wo = 16 on a finer grid: {s['grid.nx']} x {s['grid.ny']}, "

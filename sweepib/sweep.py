@@ -343,6 +343,9 @@ def run_sweep(sweep: Sweep | str | os.PathLike | dict, *, preset: str | None = N
               progress: bool = True, checkpoint_seconds: float = CHECKPOINT_SECONDS) -> SweepReport:
     """Run every unfinished job of a sweep, then (by default) gather it.
 
+    Finished job files hashed before a scene key was added are first moved
+    to their current digest (:func:`rehash`), so they are not rerun.
+
     Parameters
     ----------
     sweep : Sweep, path or mapping
@@ -383,6 +386,8 @@ def run_sweep(sweep: Sweep | str | os.PathLike | dict, *, preset: str | None = N
         layout.jobs.mkdir(parents=True, exist_ok=True)
         for stale in layout.jobs.glob(".*.tmp"):  # left by a killed run (we hold the lock)
             stale.unlink(missing_ok=True)
+        if rehash(sweep, results=results):   # a new scene key must not rerun finished jobs
+            log.info("%s: job files moved to the digests of the current scene keys", sweep.name)
         allowed = ("ok",) if retry_failed else FINISHED
         todo, seen = [], set()
         for job in jobs:

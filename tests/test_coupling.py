@@ -151,6 +151,26 @@ def test_divergence_free_coupling_keeps_the_lumen():
     assert loss["divergence_free"] < 0.1 * loss["delta"]
 
 
+def test_sealed_walls_follow_the_prescribed_wave_only_if_it_keeps_the_lumen():
+    """The SPEC's peristaltic wave shrinks the loop's lumen by 2 %. Walls that
+    move with a divergence-free velocity cannot follow it: over 0.3 T at
+    128 x 80 (Wo = 4) the heart wall lags its targets by more than 1 % of d
+    (the SPEC's tolerance for tethered walls). With ``conserve_lumen`` the
+    targets keep the lumen and the walls follow them within it (recorded as
+    ``drive_lag``)."""
+    import sweepib
+
+    lag = {}
+    for conserve in (False, True):
+        rec = sweepib.simulate(load_scene(SCENES / "peristalsis.yaml", **{
+            "grid.nx": 128, "grid.ny": 80, "grid.ly": 3.125e-4, "fluid.wo": 4.0, "time.periods": 0.3,
+            "solver.coupling": "divergence_free", "solver.fft_planner": "FFTW_ESTIMATE",
+            "outputs.boundary": False, "mechanism.conserve_lumen": conserve}))
+        lag[conserve] = float(rec.drive_lag.max())
+    assert lag[False] > 0.01
+    assert lag[True] < 0.01
+
+
 def test_pressure_output_works_with_either_coupling():
     """The pressure of the divergence-free coupling's model comes from the
     plain spreading of the same boundary force (the divergence-free force

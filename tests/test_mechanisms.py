@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 import sweepib
-from sweepib.kernels.mechanisms import max_bump, max_bump_reference
+from sweepib.diagnostics import polygon_area
+from sweepib.kernels.mechanisms import conserve_area, conserve_area_reference, max_bump, max_bump_reference
 from sweepib.mechanisms import MECHANISMS, get_mechanism
 from sweepib.structure import racetrack
 
@@ -20,6 +21,17 @@ def test_max_bump_matches_reference(n):
     ref = max_bump_reference(s, 0.4, 0.3, 0.8, out.copy())
     max_bump(s, 0.4, 0.3, 0.8, out)
     assert np.allclose(out, ref, rtol=0, atol=1e-15)
+
+
+@pytest.mark.parametrize("n", [7, 300])
+def test_conserve_area_matches_reference(n):
+    rng = np.random.default_rng(n)
+    a = rng.uniform(0, 0.8, n)
+    w = rng.uniform(0, 1, n)
+    ref = conserve_area_reference(a, w, 0.8)
+    conserve_area(a, w, 0.8)
+    assert np.allclose(a, ref, rtol=0, atol=1e-15)
+    assert abs(a.sum()) < 1e-12 * n
 
 
 def _mech(name, **kw):
@@ -84,3 +96,37 @@ def test_registry_names():
     assert {"peristalsis", "impedance", "neuromechanical", "passive"} <= set(MECHANISMS)
     with pytest.raises(sweepib.SceneError, match="known"):
         get_mechanism("nope")
+
+
+def _lumen(st, X):
+    return polygon_area(X[st.labels["outer"]]) - polygon_area(X[st.labels["inner"]])
+
+
+def test_conserved_lumen_wave_keeps_the_area_and_the_contraction():
+    """The SPEC's wave shrinks the lumen of a closed loop, which incompressible
+    fluid between impermeable walls cannot allow; ``conserve_lumen`` widens the
+    rest of the section by exactly the bump's area. The target polygon is
+    linear in the (vertical) displacements of equally spaced stations, so
+    its area must be constant to round-off; the crest must still close the
+    gap to 1 - c, and the section's end points stay put."""
+    plain, conserved = (_mech("peristalsis", **{"mechanism.conserve_lumen": c}) for c in (False, True))
+    sc, st, _ = plain
+    A0 = _lumen(st, st.X0)
+    c, d = sc.structure.contraction, sc.structure.diameter
+    for frac in (0.05, 0.3, 0.5, 0.7, 0.95):
+        change, Y = {}, {}
+        for key, (_, _, m) in (("plain", plain), ("conserved", conserved)):
+            m.update(frac * sc.period, st.X0)
+            X = st.X0.copy()
+            X[m.tether.idx] = m.tether.Y
+            change[key] = _lumen(st, X) / A0 - 1
+            n = len(m.s)
+            gap = (m.tether.Y[n:, 1] - m.tether.Y[:n, 1]) / d
+            if 0.1 < frac < 0.9:   # travel phase: full amplitude (crest between stations: 2e-3)
+                assert gap.min() == pytest.approx(1 - c, abs=2e-3)
+            Y[key] = m.tether.Y[:n, 1].copy()
+        widen = Y["conserved"] - Y["plain"]
+        assert max(abs(widen[0]), abs(widen[-1])) < 0.01 * np.abs(widen).max()
+        assert abs(change["conserved"]) < 1e-12
+        if 0.1 < frac < 0.9:
+            assert change["plain"] < -0.01      # what the option is for: the plain wave loses > 1 %

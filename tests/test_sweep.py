@@ -443,6 +443,9 @@ def test_rehash_moves_job_files_to_their_current_digest(tmp_path):
     assert rehash(sw, results=tmp_path) == 1
     assert f.exists() and not stale.exists()
     assert rehash(sw, results=tmp_path) == 0
+    f.rename(stale)                                 # and a sweep does it before it plans
+    assert run_sweep(sw, results=tmp_path, n_jobs=1, progress=False, gather_cube=False).ran == 0
+    assert f.exists() and not stale.exists()
 
 
 def test_resummarize_recomputes_signatures_from_stored_series(tmp_path):

@@ -53,8 +53,13 @@ class WallTethers(Mechanism):
 
     Subclasses pick the stations (``self.stations``, indices into s_heart)
     and implement ``displacement(t, out)``, writing the (n_stations,)
-    displacement toward the centreline, m, into ``out``.
+    displacement toward the centreline, m, into ``out``. Each output sample
+    records how far the driven points are from their targets (``drive_lag``,
+    held to the same 1 % of d as the rigid walls).
     """
+
+    variables = {"drive_lag": (("time",), "1", "max distance of the driven heart-wall points from their "
+                                               "moving targets / d")}
 
     def __init__(self, scene, structure, stations):
         super().__init__(scene, structure)
@@ -68,6 +73,10 @@ class WallTethers(Mechanism):
         self.forces = [self.tether]
         self.s = st.s_heart[self.stations]
         self._a = np.zeros(len(self.s))
+
+    def record(self, X):
+        gap = X[self.tether.idx] - self.tether.Y
+        return {"drive_lag": float(np.sqrt((gap * gap).sum(axis=1)).max() / self.scene.structure.diameter)}
 
     def update(self, t, X):
         a, n = self._a, len(self._a)

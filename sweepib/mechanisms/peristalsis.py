@@ -8,7 +8,7 @@ import numpy as np
 
 from ..errors import SceneError
 from . import register
-from ..kernels.mechanisms import max_bump
+from ..kernels.mechanisms import conserve_area, max_bump
 from .base import WallTethers
 
 
@@ -27,6 +27,9 @@ class PeristalsisParams:
     fall: float = _f(0.1, 0, 0.5, "fraction of the wave duration spent relaxing")
     k_drive: float | None = field(default=None, metadata=dict(
         range=(0, math.inf, True, False), doc="tether stiffness of the moving targets (null: k_target)"))
+    conserve_lumen: bool = field(default=False, metadata=dict(
+        doc="dilate the rest of the heart section so the targets keep the loop's lumen area "
+            "(the walls of a sealed incompressible loop cannot follow a wave that changes it: docs/coupling.md)"))
 
 
 def wave_amplitude(tau, duration, rise, fall):
@@ -48,7 +51,13 @@ def wave_amplitude(tau, duration, rise, fall):
 @register
 class Peristalsis(WallTethers):
     """Every heart-wall point follows a target displaced toward the centreline
-    by a(s, t) = (c d / 2) A(t) g(s - s_c(t)) (SPEC section 5)."""
+    by a(s, t) = (c d / 2) A(t) g(s - s_c(t)) (SPEC section 5).
+
+    That wave shrinks the loop's lumen by the bump's area (2 % at c = 0.8).
+    With ``conserve_lumen`` the rest of the section widens to make up for
+    it, a - beta sin^2(pi s / L) (1 - a / (c d / 2)) with beta such that the
+    lumen area is constant: the crest still reaches c, the section's ends do
+    not move."""
 
     name = "peristalsis"
     Params = PeristalsisParams
@@ -69,6 +78,7 @@ class Peristalsis(WallTethers):
         self.T = scene.period
         self.duration = self.T if p.wave == "coupled" else 1.0 / p.f_ref
         self.amp = 0.5 * scene.structure.contraction * scene.structure.diameter
+        self.window = np.sin(np.pi * self.s / L) ** 2 if p.conserve_lumen else None
 
     def displacement(self, t, out):
         p = self.scene.mechanism.params
@@ -79,3 +89,5 @@ class Peristalsis(WallTethers):
             A, prog = wave_amplitude(t - k * self.T, self.duration, p.rise, p.fall)
             sc = self.s_start + prog * (self.s_end - self.s_start)
             max_bump(self.s, sc, self.w, self.amp * A, out)
+        if self.window is not None:
+            conserve_area(out, self.window, self.amp)
