@@ -77,6 +77,12 @@ def sweeps(periods: float, grids) -> dict:
                                    "set": {**common, "grid.nx": 256, "grid.ny": 160, "grid.ly": 3.125e-4,
                                            "fluid.wo": 16.0, "time.periods": 6, "mechanism.conserve_lumen": True},
                                    "grid": {"solver.coupling": COUPLINGS}},
+        "coupling-conserve-wo16-384": {"name": "coupling-conserve-wo16-384", "scenes": {"mechanism": conserve},
+                                       "preset": "none",
+                                       "set": {**common, "grid.nx": 384, "grid.ny": 240, "grid.ly": 3.125e-4,
+                                               "fluid.wo": 16.0, "time.periods": 4,
+                                               "mechanism.conserve_lumen": True},
+                                       "grid": {"solver.coupling": COUPLINGS}},
         "coupling-ladder": {"name": "coupling-ladder", "scenes": {"mechanism": SCENES}, "preset": "none",
                             "set": {**common, "fluid.wo": 1.0, "time.periods": 2,
                                     "solver.coupling": "divergence_free"},
@@ -133,6 +139,39 @@ def grid_scale_energy(periods: float = 1.5) -> dict:
     return out
 
 
+def wave_fit(periods: float = 0.4) -> dict:
+    """Peristalsis at Wo = 4, 128 x 80, over ``periods`` from rest, per coupling
+    and wave (the SPEC's, and with ``conserve_lumen``): the lumen change the
+    targets ask for (at the end), how far the driven walls trail them (max
+    over the run, / d), the walls' own lumen change, and the fluid's kinetic
+    energy per cell / U^2 at the end."""
+    from sweepib.diagnostics import polygon_area
+    from sweepib.model import Model
+
+    out = {}
+    for c in COUPLINGS:
+        for conserve in (False, True):
+            m = Model(load_scene(SCENES["peristalsis"], **{"grid.nx": 128, "grid.ny": 80, "grid.ly": 3.125e-4,
+                                                           "fluid.wo": 4.0, "solver.coupling": c,
+                                                           "mechanism.conserve_lumen": conserve}))
+            st, tt, d = m.structure, m.mechanism.tether, m.scene.structure.diameter
+            lumen = lambda X: polygon_area(X[st.labels["outer"]]) - polygon_area(X[st.labels["inner"]])  # noqa: E731
+            lag = 0.0
+            for k in range(int(round(periods * m.scene.period / m.dt))):
+                m.step()
+                if k % 50 == 0:
+                    lag = max(lag, float(np.sqrt(((m.X[tt.idx] - tt.Y) ** 2).sum(1)).max()) / d)
+            Y = st.X0.copy()   # the prescribed shape: rest walls, driven points on their targets
+            Y[tt.idx] = tt.Y
+            A0 = lumen(st.X0)
+            out[(c, conserve)] = (lumen(Y) / A0 - 1, lag, lumen(m.X) / A0 - 1,
+                                  float(0.5 * (m.fluid.u ** 2).sum(0).mean() / m.scene.U ** 2))
+    return out
+
+
+WAVE_FIT = ("target_lumen_change", "max_drive_lag", "lumen_change", "kinetic_energy")
+
+
 def cost_table(rows) -> list[str]:
     lines = ["| grid | delta step (ms) | divergence-free step (ms) | ratio, median (min–max of 7 blocks) |",
              "|---|---|---|---|"]
@@ -180,11 +219,12 @@ def wo16_table(cube, coarse, nx, ny) -> list[str]:
     return lines + [""]
 
 
-def conserve_wo16_table(cube, coarse) -> list[str]:
-    """Per coupling: per-period means at Wo = 16 on 256 x 160 and the means of
-    periods 3 to the last there and on 128 x 80 (both with conserve_lumen)."""
-    lines = ["| coupling | per-period u/U, 256 x 160 | mean of periods 3–last | same periods, 128 x 80 | "
-             "spread of those periods (max − min) / mean, 256 x 160 | lumen change |", "|---|---|---|---|---|---|"]
+def conserve_wo16_table(cube, coarse, nx, ny) -> list[str]:
+    """Per coupling: per-period means at Wo = 16 on the finer grid and the
+    means of periods 3 to the last there and on 128 x 80 (both with
+    conserve_lumen)."""
+    lines = [f"| coupling | per-period u/U, {nx} x {ny} | mean of periods 3–last | same periods, 128 x 80 | "
+             f"spread of those periods (max − min) / mean, {nx} x {ny} | lumen change |", "|---|---|---|---|---|---|"]
     for c in cube.coupling.values:
         x = cube.sel(mechanism="peristalsis", coupling=c)
         if str(x.status.values) != "ok":
@@ -212,6 +252,8 @@ def ladder_table(cube) -> list[str]:
             x = cube.sel(mechanism=mech, nx=nx)
             d = (float(delta.u_mean.sel(mechanism=mech, nx=nx))
                  if delta is not None and nx in delta.nx.values else np.nan)
+            if str(x.status.values) == "missing":   # not run (e.g. only one mechanism at the finest grid)
+                continue
             if str(x.status.values) != "ok":
                 lines.append(f"| {mech} | {nx}² | {x.status.values} | – | {d:.4f} | – | – | – |")
                 continue
@@ -272,6 +314,31 @@ def main():
                   "| coupling | energy at \|k h\| > 3π/4 | max \|u\| (m/s) |", "|---|---|---|"]
         lines += [f"| {c} | {float(g.high_k_fraction.sel(coupling=c)):.1%} | {float(g.max_speed.sel(coupling=c)):.3g} |"
                   for c in COUPLINGS] + [""]
+    wave_nc = OUT / "coupling-wave.nc"
+    if not args.analyse_only:
+        import xarray as xr
+
+        w = wave_fit()
+        xr.Dataset({k: (("coupling", "conserve_lumen"), [[w[(c, v)][i] for v in (False, True)] for c in COUPLINGS])
+                    for i, k in enumerate(WAVE_FIT)},
+                   coords={"coupling": COUPLINGS, "conserve_lumen": [0, 1]},
+                   attrs={"what": "peristalsis, Wo 4, 128 x 80, 0.4 T from rest: lumen change the targets ask "
+                                  "for, max drive lag / d, walls' lumen change, kinetic energy per cell / U^2"}
+                   ).to_netcdf(wave_nc)
+    if wave_nc.exists():
+        import xarray as xr
+
+        w = xr.open_dataset(wave_nc)
+        lines += ["## Can the walls follow the prescribed wave? (peristalsis, Wo = 4, 128 x 80, 0.4 T)", "",
+                  "| coupling | wave | lumen change the targets ask for | max drive lag / d | walls' lumen change | "
+                  "kinetic energy per cell / U² |", "|---|---|---|---|---|---|"]
+        for c in COUPLINGS:
+            for v in (0, 1):
+                x = w.sel(coupling=c, conserve_lumen=v)
+                lines.append(f"| {c} | {'conserve_lumen' if v else 'SPEC'} | {float(x.target_lumen_change):+.2%} | "
+                             f"{float(x.max_drive_lag):.2%} | {float(x.lumen_change):+.2%} | "
+                             f"{float(x.kinetic_energy):.3g} |")
+        lines.append("")
     for name, spec in specs.items():
         if not args.analyse_only:
             run_sweep(spec, results=OUT, n_jobs=args.jobs, retry_failed=args.retry_failed)
@@ -290,9 +357,11 @@ def main():
                       "`conserve_lumen` the rest of the section widens by the same area.", ""]
             lines += settling_table(cube)
             lines += ["Lumen change at t/T = 1, 2, 4, 8:", ""] + lumen_table(cube)
-        elif name == "coupling-conserve-wo16":
-            lines += ["## Lumen-keeping wave at Wo = 16 on 256 x 160, 6 periods", ""]
-            lines += conserve_wo16_table(cube, io.read(OUT / "coupling-conserve.nc"))
+        elif name.startswith("coupling-conserve-wo16"):
+            s = spec["set"]
+            lines += [f"## Lumen-keeping wave at Wo = 16 on {s['grid.nx']} x {s['grid.ny']}, "
+                      f"{s['time.periods']} periods", ""]
+            lines += conserve_wo16_table(cube, io.read(OUT / "coupling-conserve.nc"), s["grid.nx"], s["grid.ny"])
         elif name.startswith("coupling-wo16"):
             s = spec["set"]
             lines += [f"## Settled flow at Wo = 16 on a finer grid: {s['grid.nx']} x {s['grid.ny']}, "

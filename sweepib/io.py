@@ -124,6 +124,8 @@ CUBE_ATTRS = {
     "steps": ("1", "time steps taken"),
     "min_gap": ("1", "minimum heart-wall gap / d over the run"),
     "max_tether_drift": ("1", "max rigid-wall drift / d over the run"),
+    "max_drive_lag": ("1", "max distance of the driven heart-wall points from their moving targets / d "
+                           "over the run (NaN: no driven walls)"),
     "lumen_change": ("1", "change of the loop's lumen area over the run, relative (leakage through the walls)"),
 }
 _RAGGED = ("pulse", "beat")  # per-period dims, padded with NaN to the longest job

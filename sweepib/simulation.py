@@ -265,6 +265,8 @@ class Simulation:
             early_stop_tolerance=self.scene.time.early_stop if self.scene.time.early_stop else np.nan,
             early_stopped=int("early_stop_period" in rec.attrs),
         )
+        if s.get("drive_lag"):
+            rec.attrs["max_drive_lag"] = float(np.max(s["drive_lag"]))
         rec.attrs.update(m.mechanism.attrs())
         if status != "ok":
             log.warning("run %s at t/T=%.4g: %s (%s)", status, rec.attrs["fail_time"],

@@ -167,6 +167,7 @@ def test_sealed_walls_follow_the_prescribed_wave_only_if_it_keeps_the_lumen():
             "solver.coupling": "divergence_free", "solver.fft_planner": "FFTW_ESTIMATE",
             "outputs.boundary": False, "mechanism.conserve_lumen": conserve}))
         lag[conserve] = float(rec.drive_lag.max())
+        assert rec.attrs["max_drive_lag"] == lag[conserve]
     assert lag[False] > 0.01
     assert lag[True] < 0.01
 

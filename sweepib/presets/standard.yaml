@@ -20,8 +20,9 @@
 # and its flow decays from ~2.5 U in the first periods toward 0.02-0.2 U, so
 # its 4-period u_mean there is a start-up value (see `lumen`, `u_drift`).
 # solver.coupling: divergence_free keeps the lumen and a sustained flow of
-# ~3 U at Wo 4-16 (unsteady, +-15 % per beat, and not grid-converged at
-# Wo 16: docs/coupling.md); the default coupling stays delta.
+# ~3 U at Wo 4-16 (+-15 % per beat, and not grid-converged at Wo 16:
+# docs/coupling.md); the default coupling stays delta. Peristalsis under it
+# needs mechanism.conserve_lumen: true (the SPEC wave takes 2 % of the lumen).
 # Box cropped to 5e-4 x 3.125e-4 m around the loop (same h): 1.2-1.6x faster
 # per step (docs/performance.md) at |du_mean| <= 1.5 % (docs/skips.md).
 grid.nx: 128
