@@ -67,7 +67,7 @@ def sweeps(periods: float, grids) -> dict:
                               "set": {**common, "grid.nx": 384, "grid.ny": 240, "grid.ly": 3.125e-4,
                                       "fluid.wo": 16.0, "time.periods": 4, "solver.coupling": "divergence_free"}},
         # the SPEC's wave shrinks the lumen by 2 %, which sealed walls cannot follow: the same runs
-        # (peristalsis) with targets that keep it (mechanism.conserve_lumen), and Wo = 16 on 256 x 160
+        # (peristalsis) with targets that keep it (mechanism.conserve_lumen), and Wo = 16 on finer grids
         "coupling-conserve": {"name": "coupling-conserve", "scenes": {"mechanism": conserve}, "preset": "none",
                               "set": {**common, "grid.nx": 128, "grid.ny": 80, "grid.ly": 3.125e-4,
                                       "time.periods": periods, "mechanism.conserve_lumen": True},
@@ -154,13 +154,13 @@ def wave_fit(periods: float = 0.4) -> dict:
             m = Model(load_scene(SCENES["peristalsis"], **{"grid.nx": 128, "grid.ny": 80, "grid.ly": 3.125e-4,
                                                            "fluid.wo": 4.0, "solver.coupling": c,
                                                            "mechanism.conserve_lumen": conserve}))
-            st, tt, d = m.structure, m.mechanism.tether, m.scene.structure.diameter
+            st, tt = m.structure, m.mechanism.tether
             lumen = lambda X: polygon_area(X[st.labels["outer"]]) - polygon_area(X[st.labels["inner"]])  # noqa: E731
             lag = 0.0
             for k in range(int(round(periods * m.scene.period / m.dt))):
                 m.step()
                 if k % 50 == 0:
-                    lag = max(lag, float(np.sqrt(((m.X[tt.idx] - tt.Y) ** 2).sum(1)).max()) / d)
+                    lag = max(lag, m.mechanism.record(m.X)["drive_lag"])
             Y = st.X0.copy()   # the prescribed shape: rest walls, driven points on their targets
             Y[tt.idx] = tt.Y
             A0 = lumen(st.X0)
