@@ -242,8 +242,13 @@ def ladder_table(cube) -> list[str]:
     """The divergence-free ladder against the 600^2 delta references and the
     delta ladder's u_mean at the same grid (results/bench/accuracy/grid)."""
     refs = {m: io.read(ROOT / "results" / "reference" / f"{m}_600_wo1.nc") for m in SCENES}
+    from accuracy import FINE, fill_diverged
+
     grid_nc = OUT / "accuracy" / "grid.nc"
     delta = io.read(grid_nc) if grid_nc.exists() else None
+    for part in FINE if delta is not None else ():   # the ladder points rerun at a smaller step
+        if (OUT / "accuracy" / f"{part}.nc").exists():
+            delta = fill_diverged(delta, io.read(OUT / "accuracy" / f"{part}.nc"), part)
     lines = ["| mechanism | grid | divergence-free u_mean | error vs 600² delta | delta u_mean (same grid) | "
              "its error | lumen change (divergence-free) | wall time (s) |", "|---|---|---|---|---|---|---|---|"]
     for mech in cube.mechanism.values:
