@@ -22,7 +22,7 @@ function and spreads the adjoint. This measures, in one process each:
 Writes docs/coupling.md (hand-written findings below its marker are kept)
 and results/bench/coupling*.nc.
 
-    .venv/bin/python benchmarks/coupling.py [--jobs 2] [--periods 12] [--grids 128 256 384]
+    .venv/bin/python benchmarks/coupling.py [--jobs 2] [--periods 12] [--grids 128 256 384 512]
                                             [--no-cost] [--retry-failed] [--analyse-only]
 """
 from __future__ import annotations
@@ -86,7 +86,10 @@ def sweeps(periods: float, grids) -> dict:
         "coupling-ladder": {"name": "coupling-ladder", "scenes": {"mechanism": SCENES}, "preset": "none",
                             "set": {**common, "fluid.wo": 1.0, "time.periods": 2,
                                     "solver.coupling": "divergence_free"},
-                            "zip": [{"grid.nx": list(grids), "grid.ny": list(grids)}]},
+                            "zip": [{"grid.nx": list(grids), "grid.ny": list(grids)}],
+                            # peristalsis has converged by 384^2 (docs/coupling.md): 512^2 for neuromechanical only
+                            "exclude": [{"mechanism": "peristalsis", "nx": [n for n in grids if n > 384]}]
+                            if max(grids) > 384 else []},
     }
 
 
@@ -257,7 +260,7 @@ def ladder_table(cube) -> list[str]:
             x = cube.sel(mechanism=mech, nx=nx)
             d = (float(delta.u_mean.sel(mechanism=mech, nx=nx))
                  if delta is not None and nx in delta.nx.values else np.nan)
-            if str(x.status.values) == "missing":   # not run (e.g. only one mechanism at the finest grid)
+            if str(x.status.values) in ("missing", "excluded"):   # not run (e.g. peristalsis at 512^2)
                 continue
             if str(x.status.values) != "ok":
                 lines.append(f"| {mech} | {nx}² | {x.status.values} | – | {d:.4f} | – | – | – |")
@@ -272,7 +275,8 @@ def ladder_table(cube) -> list[str]:
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--periods", type=float, default=12, help="periods of the settling runs")
-    ap.add_argument("--grids", nargs="+", type=int, default=[128, 256, 384], help="Wo = 1 ladder")
+    ap.add_argument("--grids", nargs="+", type=int, default=[128, 256, 384, 512],
+                    help="Wo = 1 ladder (peristalsis only up to 384)")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--analyse-only", action="store_true")
     ap.add_argument("--no-cost", action="store_true", help="skip the step-cost part")
