@@ -132,7 +132,8 @@ class MonitorSpec:
     move_max: float = _f(0.5, 0, INF, lo_open=True, doc="max boundary move per step / h")
     tether_max: float = _f(0.05, 0, INF, lo_open=True, doc="rigid-wall drift / d that stops the run")
     tether_ok: float = _f(0.01, 0, INF, lo_open=True,
-                          doc="rigid-wall drift / d above which a finished run is flagged (attr tether_ok = 0)")
+                          doc="rigid-wall drift / d above which a finished run is flagged (attr tether_ok = 0; "
+                              "driven walls' lag from their targets likewise: drive_ok = 0)")
 
 
 @dataclass(frozen=True)

@@ -265,8 +265,12 @@ class Simulation:
             early_stop_tolerance=self.scene.time.early_stop if self.scene.time.early_stop else np.nan,
             early_stopped=int("early_stop_period" in rec.attrs),
         )
-        if s.get("drive_lag"):
-            rec.attrs["max_drive_lag"] = float(np.max(s["drive_lag"]))
+        if s.get("drive_lag"):   # driven walls are held to the rigid walls' tolerance
+            lag = float(np.max(s["drive_lag"]))
+            rec.attrs.update(max_drive_lag=lag, drive_ok=int(lag <= self.scene.monitor.tether_ok))
+            if lag > self.scene.monitor.tether_ok:
+                log.warning("driven walls trailed their targets by up to %.3g d (monitor.tether_ok %g)",
+                            lag, self.scene.monitor.tether_ok)
         rec.attrs.update(m.mechanism.attrs())
         if status != "ok":
             log.warning("run %s at t/T=%.4g: %s (%s)", status, rec.attrs["fail_time"],

@@ -168,6 +168,7 @@ def test_sealed_walls_follow_the_prescribed_wave_only_if_it_keeps_the_lumen():
             "outputs.boundary": False, "mechanism.conserve_lumen": conserve}))
         lag[conserve] = float(rec.drive_lag.max())
         assert rec.attrs["max_drive_lag"] == lag[conserve]
+        assert rec.attrs["drive_ok"] == int(conserve)
     assert lag[False] > 0.01
     assert lag[True] < 0.01
 
