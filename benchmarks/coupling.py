@@ -148,7 +148,7 @@ def wave_fit(periods: float = 0.4) -> dict:
     targets ask for (at the end), how far the driven walls trail them (max
     over the run, / d), the walls' own lumen change, and the fluid's kinetic
     energy per cell / U^2 at the end."""
-    from sweepib.diagnostics import polygon_area
+    from sweepib.diagnostics import lumen_area
     from sweepib.model import Model
 
     out = {}
@@ -158,7 +158,6 @@ def wave_fit(periods: float = 0.4) -> dict:
                                                            "fluid.wo": 4.0, "solver.coupling": c,
                                                            "mechanism.conserve_lumen": conserve}))
             st, tt = m.structure, m.mechanism.tether
-            lumen = lambda X: polygon_area(X[st.labels["outer"]]) - polygon_area(X[st.labels["inner"]])  # noqa: E731
             lag = 0.0
             for k in range(int(round(periods * m.scene.period / m.dt))):
                 m.step()
@@ -166,8 +165,8 @@ def wave_fit(periods: float = 0.4) -> dict:
                     lag = max(lag, m.mechanism.record(m.X)["drive_lag"])
             Y = st.X0.copy()   # the prescribed shape: rest walls, driven points on their targets
             Y[tt.idx] = tt.Y
-            A0 = lumen(st.X0)
-            out[(c, conserve)] = (lumen(Y) / A0 - 1, lag, lumen(m.X) / A0 - 1,
+            A0 = lumen_area(st, st.X0)
+            out[(c, conserve)] = (lumen_area(st, Y) / A0 - 1, lag, lumen_area(st, m.X) / A0 - 1,
                                   float(0.5 * (m.fluid.u ** 2).sum(0).mean() / m.scene.U ** 2))
     return out
 

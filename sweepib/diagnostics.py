@@ -47,8 +47,7 @@ class Probe:
                                   np.full(len(st.heart_bottom), -sp.r_outer + 0.5 * sp.diameter)])
         self._UC = np.zeros_like(self.C)
         self._at_C = PointStencil(model.grid, len(self.C)).at(self.C)
-        self._walls = (st.labels["outer"], st.labels["inner"])
-        self._A0 = self._lumen_area(st.X0)
+        self._A0 = lumen_area(st, st.X0)
 
     def u_section(self) -> float:
         self._at_P.interpolate(self.model.fluid.u, self._UP)
@@ -66,16 +65,16 @@ class Probe:
     def tether(self) -> float:
         return self.model.structure.rigid_drift(self.model.X)[0] / self.d
 
-    def _lumen_area(self, X) -> float:
-        """Area between the outer and inner walls (shoelace formula), m^2."""
-        outer, inner = (X[w] for w in self._walls)
-        return polygon_area(outer) - polygon_area(inner)
-
     def lumen(self) -> float:
         """Relative change of the lumen area since t = 0. The fluid in the
         loop is a closed, incompressible region, so this stays 0 up to the
         walls' permeability: it measures leakage through them."""
-        return self._lumen_area(self.model.X) / self._A0 - 1.0
+        return lumen_area(self.model.structure, self.model.X) / self._A0 - 1.0
+
+
+def lumen_area(structure, X: np.ndarray) -> float:
+    """Area between the loop's outer and inner walls at positions X (n, 2), m^2."""
+    return polygon_area(X[structure.labels["outer"]]) - polygon_area(X[structure.labels["inner"]])
 
 
 def polygon_area(P: np.ndarray) -> float:

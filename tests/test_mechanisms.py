@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import sweepib
-from sweepib.diagnostics import polygon_area
+from sweepib.diagnostics import lumen_area
 from sweepib.kernels.mechanisms import conserve_area, conserve_area_reference, max_bump, max_bump_reference
 from sweepib.mechanisms import MECHANISMS, get_mechanism
 from sweepib.structure import racetrack
@@ -98,10 +98,6 @@ def test_registry_names():
         get_mechanism("nope")
 
 
-def _lumen(st, X):
-    return polygon_area(X[st.labels["outer"]]) - polygon_area(X[st.labels["inner"]])
-
-
 def test_conserved_lumen_wave_keeps_the_area_and_the_contraction():
     """The SPEC's wave shrinks the lumen of a closed loop, which incompressible
     fluid between impermeable walls cannot allow; ``conserve_lumen`` widens the
@@ -111,7 +107,7 @@ def test_conserved_lumen_wave_keeps_the_area_and_the_contraction():
     gap to 1 - c, and the section's end points stay put."""
     plain, conserved = (_mech("peristalsis", **{"mechanism.conserve_lumen": c}) for c in (False, True))
     sc, st, _ = plain
-    A0 = _lumen(st, st.X0)
+    A0 = lumen_area(st, st.X0)
     c, d = sc.structure.contraction, sc.structure.diameter
     for frac in (0.05, 0.3, 0.5, 0.7, 0.95):
         change, Y = {}, {}
@@ -119,7 +115,7 @@ def test_conserved_lumen_wave_keeps_the_area_and_the_contraction():
             m.update(frac * sc.period, st.X0)
             X = st.X0.copy()
             X[m.tether.idx] = m.tether.Y
-            change[key] = _lumen(st, X) / A0 - 1
+            change[key] = lumen_area(st, X) / A0 - 1
             n = len(m.s)
             gap = (m.tether.Y[n:, 1] - m.tether.Y[:n, 1]) / d
             if 0.1 < frac < 0.9:   # travel phase: full amplitude (crest between stations: 2e-3)
