@@ -14,15 +14,18 @@ function and spreads the adjoint. This measures, in one process each:
    (4 periods) against the 128 x 80 runs, and the velocity's grid-scale
    energy there under each coupling;
 4. peristalsis again (2. and 3.) with a wave that keeps the loop's lumen
-   (`mechanism.conserve_lumen`), which sealed walls can follow;
+   (`mechanism.conserve_lumen`), which sealed walls can follow, at Wo = 16
+   up to 512 x 320;
 5. accuracy: the Wo = 1 grid ladder (full box, 2 periods, as in
    docs/accuracy.md) under the divergence-free coupling, against the 600^2
-   delta-coupling references of results/reference/ and the delta ladder.
+   delta-coupling references of results/reference/ and the delta ladder,
+   and the neuromechanical Wo = 0.3 ladder against the delta one.
 
 Writes docs/coupling.md (hand-written findings below its marker are kept)
 and results/bench/coupling*.nc.
 
     .venv/bin/python benchmarks/coupling.py [--jobs 2] [--periods 12] [--grids 128 256 384 512]
+                                            [--grids-wo03 128 256 384 512]
                                             [--no-cost] [--retry-failed] [--analyse-only]
 """
 from __future__ import annotations
@@ -50,7 +53,17 @@ COUPLINGS = ["delta", "divergence_free"]
 COST_GRIDS = (128, 256, 512)
 
 
-def sweeps(periods: float, grids) -> dict:
+def conserve_wo16(nx: int, ny: int, periods: int, couplings=COUPLINGS, dt_safety=None) -> dict:
+    """The sweep of peristalsis with the lumen-keeping wave at Wo = 16 on one finer (cropped) grid."""
+    name = f"coupling-conserve-wo16{'' if nx == 256 else f'-{nx}'}{'' if dt_safety is None else '-dt'}"
+    extra = {} if dt_safety is None else {"time.dt_safety": dt_safety}
+    return {name: {"name": name, "scenes": {"mechanism": {"peristalsis": SCENES["peristalsis"]}}, "preset": "none",
+                   "set": {"outputs.boundary": False, "grid.nx": nx, "grid.ny": ny, "grid.ly": 3.125e-4,
+                           "fluid.wo": 16.0, "time.periods": periods, "mechanism.conserve_lumen": True, **extra},
+                   "grid": {"solver.coupling": list(couplings)}}}
+
+
+def sweeps(periods: float, grids, grids_wo03=(128, 256, 384, 512)) -> dict:
     common = {"outputs.boundary": False}
     conserve = {"peristalsis": SCENES["peristalsis"]}
     return {
@@ -72,17 +85,20 @@ def sweeps(periods: float, grids) -> dict:
                               "set": {**common, "grid.nx": 128, "grid.ny": 80, "grid.ly": 3.125e-4,
                                       "time.periods": periods, "mechanism.conserve_lumen": True},
                               "grid": {"fluid.wo": [1.0, 4.0, 16.0], "solver.coupling": COUPLINGS}},
-        "coupling-conserve-wo16": {"name": "coupling-conserve-wo16", "scenes": {"mechanism": conserve},
-                                   "preset": "none",
-                                   "set": {**common, "grid.nx": 256, "grid.ny": 160, "grid.ly": 3.125e-4,
-                                           "fluid.wo": 16.0, "time.periods": 6, "mechanism.conserve_lumen": True},
-                                   "grid": {"solver.coupling": COUPLINGS}},
-        "coupling-conserve-wo16-384": {"name": "coupling-conserve-wo16-384", "scenes": {"mechanism": conserve},
-                                       "preset": "none",
-                                       "set": {**common, "grid.nx": 384, "grid.ny": 240, "grid.ly": 3.125e-4,
-                                               "fluid.wo": 16.0, "time.periods": 4,
-                                               "mechanism.conserve_lumen": True},
-                                       "grid": {"solver.coupling": COUPLINGS}},
+        **conserve_wo16(256, 160, 6),
+        **conserve_wo16(384, 240, 4),
+        # 512 x 320, to see which coupling's Wo = 16 level the finer grids approach (3 periods: the
+        # divergence-free beams set dt = 5.0e-6 s, 600 000 steps)
+        **conserve_wo16(512, 320, 3),
+        # the delta run diverged there at the auto step (CFL 0.67 at 0.24 T): again at 0.3 of the stable-step law
+        **conserve_wo16(512, 320, 3, ["delta"], dt_safety=0.3),
+        # neuromechanical at Wo = 0.3, where the delta ladder still rises at 600^2 (docs/accuracy.md)
+        "coupling-ladder-wo03": {"name": "coupling-ladder-wo03",
+                                 "scenes": {"mechanism": {"neuromechanical": SCENES["neuromechanical"]}},
+                                 "preset": "none",
+                                 "set": {**common, "fluid.wo": 0.3, "time.periods": 2,
+                                         "solver.coupling": "divergence_free"},
+                                 "zip": [{"grid.nx": list(grids_wo03), "grid.ny": list(grids_wo03)}]},
         "coupling-ladder": {"name": "coupling-ladder", "scenes": {"mechanism": SCENES}, "preset": "none",
                             "set": {**common, "fluid.wo": 1.0, "time.periods": 2,
                                     "solver.coupling": "divergence_free"},
@@ -229,6 +245,9 @@ def conserve_wo16_table(cube, coarse, nx, ny) -> list[str]:
              f"spread of those periods (max − min) / mean, {nx} x {ny} | lumen change |", "|---|---|---|---|---|---|"]
     for c in cube.coupling.values:
         x = cube.sel(mechanism="peristalsis", coupling=c)
+        if str(x.status.values) == "missing":
+            lines.append(f"| {c} | not finished (resumable) | – | – | – | – |")
+            continue
         if str(x.status.values) != "ok":
             lines.append(f"| {c} | {x.status.values}: {x.reason.values} | – | – | – | – |")
             continue
@@ -236,25 +255,33 @@ def conserve_wo16_table(cube, coarse, nx, ny) -> list[str]:
         m = m[np.isfinite(m)]
         k = coarse.sel(mechanism="peristalsis", wo=16.0, coupling=c).u_pulse.values[2:len(m)]
         lines.append(f"| {c} | {', '.join(f'{v:.2f}' for v in m)} | {np.mean(m[2:]):.3f} | {np.mean(k):.3f} | "
-                     f"{np.ptp(m[2:]) / np.mean(m[2:]):.1%} | {float(x.lumen_change):+.2%} |")
+                     f"{f'{np.ptp(m[2:]) / np.mean(m[2:]):.1%}' if len(m) > 3 else '– (one period)'} | "
+                     f"{float(x.lumen_change):+.2%} |")
     return lines + [""]
 
 
-def ladder_table(cube) -> list[str]:
-    """The divergence-free ladder against the 600^2 delta references and the
-    delta ladder's u_mean at the same grid (results/bench/accuracy/grid)."""
-    refs = {m: io.read(ROOT / "results" / "reference" / f"{m}_600_wo1.nc") for m in SCENES}
+def delta_ladder(name: str):
+    """The delta-coupling ladder of docs/accuracy.md (results/bench/accuracy/<name>.nc), with the
+    points rerun at a smaller step filled in; None if it has not been run."""
     from accuracy import FINE, fill_diverged
 
-    grid_nc = OUT / "accuracy" / "grid.nc"
-    delta = io.read(grid_nc) if grid_nc.exists() else None
-    for part in FINE if delta is not None else ():   # the ladder points rerun at a smaller step
+    nc = OUT / "accuracy" / f"{name}.nc"
+    if not nc.exists():
+        return None
+    delta = io.read(nc)
+    for part in FINE if name == "grid" else ():   # the Wo = 1 points rerun at a smaller step
         if (OUT / "accuracy" / f"{part}.nc").exists():
             delta = fill_diverged(delta, io.read(OUT / "accuracy" / f"{part}.nc"), part)
+    return delta
+
+
+def ladder_table(cube, delta, refs: dict) -> list[str]:
+    """The divergence-free ladder against the 600^2 delta runs (``refs``: u_mean by mechanism) and
+    the delta ladder's u_mean at the same grid."""
     lines = ["| mechanism | grid | divergence-free u_mean | error vs 600² delta | delta u_mean (same grid) | "
              "its error | lumen change (divergence-free) | wall time (s) |", "|---|---|---|---|---|---|---|---|"]
     for mech in cube.mechanism.values:
-        ref = float(refs[str(mech)].u_mean)
+        ref = refs[str(mech)]
         for nx in cube.nx.values:
             x = cube.sel(mechanism=mech, nx=nx)
             d = (float(delta.u_mean.sel(mechanism=mech, nx=nx))
@@ -267,7 +294,7 @@ def ladder_table(cube) -> list[str]:
             u = float(x.u_mean)
             lines.append(f"| {mech} | {nx}² | {u:.4f} | {(u - ref) / abs(ref):+.1%} | {d:.4f} | "
                          f"{(d - ref) / abs(ref):+.1%} | {float(x.lumen_change):+.2%} | {float(x.wall_time):.0f} |")
-        lines.append(f"| {mech} | 600² reference (delta) | – | – | {ref:.4f} | – | – | – |")
+        lines.append(f"| {mech} | 600² (delta) | – | – | {ref:.4f} | – | – | – |")
     return lines + [""]
 
 
@@ -276,15 +303,17 @@ def main():
     ap.add_argument("--periods", type=float, default=12, help="periods of the settling runs")
     ap.add_argument("--grids", nargs="+", type=int, default=[128, 256, 384, 512],
                     help="Wo = 1 ladder (peristalsis only up to 384)")
+    ap.add_argument("--grids-wo03", nargs="+", type=int, default=[128, 256, 384, 512],
+                    help="Wo = 0.3 ladder (neuromechanical)")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--analyse-only", action="store_true")
     ap.add_argument("--no-cost", action="store_true", help="skip the step-cost part")
     ap.add_argument("--retry-failed", action="store_true", help="rerun jobs that diverged (after a law change)")
     args = ap.parse_args()
-    specs = sweeps(args.periods, args.grids)
+    specs = sweeps(args.periods, args.grids, args.grids_wo03)
     lines = ["# Coupling: delta kernel against divergence-free", "",
              f"Command: `.venv/bin/python benchmarks/coupling.py --periods {args.periods:g} --grids "
-             f"{' '.join(map(str, args.grids))}` (jobs under `results/bench/coupling-*/`, resumable; cubes "
+             f"{' '.join(map(str, args.grids))} --grids-wo03 {' '.join(map(str, args.grids_wo03))}` (jobs under `results/bench/coupling-*/`, resumable; cubes "
              "`results/bench/coupling-*.nc`). f = 1 Hz, dt auto, runs from rest.", ""]
     cost_nc = OUT / "coupling-cost.nc"
     if not (args.analyse_only or args.no_cost):
@@ -368,16 +397,26 @@ def main():
         elif name.startswith("coupling-conserve-wo16"):
             s = spec["set"]
             lines += [f"## Lumen-keeping wave at Wo = 16 on {s['grid.nx']} x {s['grid.ny']}, "
-                      f"{s['time.periods']} periods", ""]
+                      f"{s['time.periods']} periods"
+                      + (f", dt_safety {s['time.dt_safety']:g}" if "time.dt_safety" in s else ""), ""]
             lines += conserve_wo16_table(cube, io.read(OUT / "coupling-conserve.nc"), s["grid.nx"], s["grid.ny"])
         elif name.startswith("coupling-wo16"):
             s = spec["set"]
             lines += [f"## Settled flow at Wo = 16 on a finer grid: {s['grid.nx']} x {s['grid.ny']}, "
                       f"{s['time.periods']} periods, divergence-free", ""]
             lines += wo16_table(cube, io.read(OUT / "coupling-settling.nc"), s["grid.nx"], s["grid.ny"])
+        elif name == "coupling-ladder-wo03":
+            delta = delta_ladder("wo")
+            delta = delta.sel(wo=0.3) if delta is not None else None
+            refs = {"neuromechanical": float(delta.u_mean.sel(mechanism="neuromechanical", nx=600))
+                    if delta is not None else np.nan}
+            lines += [f"## Wo = 0.3 grid ladder, neuromechanical, {spec['set']['time.periods']} periods, "
+                      "full box", "", "Against the delta ladder of docs/accuracy.md (Womersley extremes).", ""]
+            lines += ladder_table(cube, delta, refs)
         else:
+            refs = {m: float(io.read(ROOT / "results" / "reference" / f"{m}_600_wo1.nc").u_mean) for m in SCENES}
             lines += [f"## Wo = 1 grid ladder, {spec['set']['time.periods']} periods, full box", ""]
-            lines += ladder_table(cube)
+            lines += ladder_table(cube, delta_ladder("grid"), refs)
     page = ROOT / "docs" / "coupling.md"
     marker = "<!-- coupling-tables:end -->"
     old = page.read_text() if page.exists() else ""

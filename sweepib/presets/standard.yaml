@@ -1,18 +1,22 @@
 # Preset "standard": the default of `make sweep-wo` / `make sweep-freq`
-# (128 x 128: 9 cells across the tube; 4 periods; ~2 min per run on one
-# core, `make sweep-wo` ~15 min on 2 cores).
-# Measured u_mean error at Wo = 1 against the 600^2 reference (grid ladder,
-# docs/accuracy.md): peristalsis +34 %, neuromechanical -53 %, impedance
+# (128 x 80 cells, h = 3.9e-6 m: 9 cells across the tube; 4 periods; about
+# a minute per run on one core, `make sweep-wo` 10.5 min on 2 cores,
+# docs/performance.md).
+# This does NOT meet a 5 % u_mean budget. Measured u_mean error at Wo = 1
+# against the 600^2 reference (grid ladder, docs/accuracy.md): peristalsis
+# +34 %, neuromechanical -53 % (-56 % against the grid limit of 1.20-1.22 U
+# that the ladders of both couplings extrapolate to), impedance
 # |du| = 0.0005 U (its net flow is zero within ~0.005 U at every grid).
 # At Wo = 0.3, against 600^2: peristalsis +37 %, neuromechanical -43 %; at
 # Wo = 16 the 2-period ladder measures a start-up transient (+27 % / -1 %, see
-# below). This does NOT meet a 5 % budget. The cheapest grid that does at Wo = 1 is
-# 512^2 (peristalsis alone: 384^2, 3.8 %), about 20-45 min per run on one
-# core, because the flow depends on resolving the 0.2 d gap at peak
-# contraction (1.8 cells here, 7.2 at 512^2). 256^2 gives peristalsis +21 %,
-# neuromechanical -23 % at about 10x the cost of this preset. With
-# solver.coupling: divergence_free, 384^2 is within 5 % for both (+2.7 %,
-# +1.1 %; docs/coupling.md).
+# below). The flow depends on resolving the 0.2 d gap at peak contraction
+# (1.8 cells here, 7.2 at 512^2). What is within 5 % at Wo = 1: peristalsis
+# from 384^2 under either coupling (+3.8 % delta, +2.7 % divergence-free);
+# neuromechanical only with solver.coupling: divergence_free at 512^2 (2-3 %
+# below the grid limit; 93 min per 2-period run on one core). The delta
+# coupling's 512^2 and 600^2 runs are 9-11 % and 6-8 % low. 256^2 gives
+# peristalsis +21 %, neuromechanical -23 % at about 10x the cost of this
+# preset.
 # Time-step error at 128^2: < 0.03 %.
 # Run length (docs/settling.md): peristalsis settles within 0.1 U in 1-2
 # periods at every Wo. Neuromechanical at Wo >= 4 does not settle: the loop
