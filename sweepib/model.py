@@ -43,7 +43,8 @@ class Model:
         self.forces += self.mechanism.forces
         self.divergence_free = scene.solver.coupling == "divergence_free"
         self.k_eff = effective_stiffness(self.forces, self.grid.h, st.ds,
-                                         getattr(self.mechanism, "k_muscle", 0.0), self.divergence_free)
+                                         getattr(self.mechanism, "k_muscle", 0.0), self.divergence_free,
+                                         self.mechanism.moves_whole_wall)
         self.dt, self.steps_per_sample = choose_dt(scene, self.k_eff)
         self.t = 0.0
         self.step_count = 0

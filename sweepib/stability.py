@@ -17,7 +17,8 @@ from .kernels.fluid import max_speed
 #     k_eff  = max(k_tether + A_MUSCLE k_muscle, A_SPRING k_spring / h^2,
 #                  A_BEAM k_beam / h^4 * sqrt(h / (2 ds)))
 #
-# (A_BEAM_PASSIVE instead of A_BEAM where some beam points are untethered)
+# (A_BEAM_PASSIVE instead of A_BEAM where some beam points are untethered, or
+# where the mechanism moves whole walls)
 #
 # The explicit limit of a point of stiffness k (N/m^3) carrying the fluid
 # mass of about one cell. It does not depend on viscosity (Wo 0.3-16),
@@ -37,7 +38,10 @@ A_BEAM = 1.1      # at ds = h / 2; re-measured after the wall-junction fix (docs
 # 600^2 and its 256^2 equivalent diverged at 0.6 x the A_BEAM law; the 256^2
 # case lasted at 0.45 x and 0.3 x, the 512^2/600^2 neuromechanical runs at
 # 0.3 x (docs/stability_long.md, docs/accuracy.md). 4 x A_BEAM puts `auto`
-# at 0.3 x that law.
+# at 0.3 x that law. The lumen-keeping peristaltic wave, which moves the whole
+# heart section, shows the same: at 512 x 320 (Wo 16) and at 256 x 160 with
+# k_beam x 16 it diverged at 0.6 x the A_BEAM law (t/T 0.24, 0.44) and ran at
+# 0.3 x, where the SPEC wave holds at 0.6 x (docs/stability.md).
 A_BEAM_PASSIVE = 4.4
 A_MUSCLE = 0.45   # an envelope, not a fit: see docs/stability.md
 # The divergence-free coupling differentiates the kernel, which sees the
@@ -58,7 +62,7 @@ def stable_dt(rho: float, h: float, k: float) -> float:
 
 
 def effective_stiffness(forces, h: float, ds: float, k_muscle: float = 0.0,
-                        divergence_free: bool = False) -> float:
+                        divergence_free: bool = False, moving_walls: bool = False) -> float:
     """Effective point stiffness k_eff, N/m^3, of a model's force list.
 
     The stiffest tether (rigid walls, pericardium, moving targets) plus
@@ -66,7 +70,9 @@ def effective_stiffness(forces, h: float, ds: float, k_muscle: float = 0.0,
     ``A_SPRING k / h^2`` and beams ``A_BEAM k / h^4 sqrt(h / 2 ds)``: the
     measured weights of the modes the delta kernel resolves. The largest wins.
     Beams on a wall with untethered points take ``A_BEAM_PASSIVE`` (measured
-    over long runs, not short probes); under the divergence-free coupling
+    over long runs, not short probes), and so do all beams when the
+    mechanism moves whole walls (``moving_walls``: the lumen-keeping
+    peristaltic wave); under the divergence-free coupling
     (``divergence_free``) every beam takes ``A_BEAM_DF``.
     """
     k_tether, k = 0.0, 0.0
@@ -77,7 +83,7 @@ def effective_stiffness(forces, h: float, ds: float, k_muscle: float = 0.0,
         elif isinstance(f, SpringForce):
             k = max(k, A_SPRING * f.k / h ** 2)
         elif isinstance(f, BeamForce):
-            passive = not np.isin(f.triples[:, 1], tethered).all()
+            passive = moving_walls or not np.isin(f.triples[:, 1], tethered).all()
             a = A_BEAM_DF if divergence_free else A_BEAM_PASSIVE if passive else A_BEAM
             k = max(k, a * f.k / h ** 4 * math.sqrt(h / (2 * ds)))
     return max(k, k_tether + A_MUSCLE * k_muscle)

@@ -154,6 +154,27 @@ def test_auto_outlasts_the_slow_passive_wall_instability():
     assert ok.attrs["status"] == "ok", ok.attrs["reason"]   # ... and outlasts the failure
 
 
+def test_auto_outlasts_the_instability_of_the_lumen_keeping_wave():
+    """The lumen-keeping wave moves the whole heart section, and its beams
+    need the passive walls' step: at 256 x 160 with k_beam x 16 (the beam
+    term of 512 x 320, where `dt: auto` diverged at 0.24 T) it diverges
+    near t/T = 0.44 at 0.6 x the tethered-wall law, where the SPEC wave
+    holds, and lasts past it with `dt: auto`."""
+    from sweepib.stability import A_BEAM, A_BEAM_PASSIVE
+    kw = {"grid.nx": 256, "grid.ny": 160, "grid.ly": 3.125e-4, "fluid.wo": 16.0, "structure.k_beam": 1.6e-16,
+          "time.periods": 0.5}
+    spec = Model(_scene(**kw))
+    sc = _scene(**kw, **{"mechanism.conserve_lumen": True})
+    model = Model(sc)
+    assert model.k_eff == pytest.approx(spec.k_eff * A_BEAM_PASSIVE / A_BEAM)   # beams set the step ...
+    bad = Simulation(sc.replace(**{"time.dt": spec.dt})).run()                  # ... the SPEC wave's step
+    assert bad.attrs["status"] == "diverged"
+    assert 0.3 < bad.attrs["fail_time"] < 0.5
+    assert model.dt < 0.6 * spec.dt
+    ok = Simulation(sc).run()
+    assert ok.attrs["status"] == "ok", ok.attrs["reason"]
+
+
 def test_divergence_free_beams_get_their_own_weight_and_auto_holds_at_384():
     """Under the divergence-free coupling beams weigh A_BEAM_DF. At 384^2,
     where that sets the step, 200 steps from rest at `dt: auto` stay

@@ -11,6 +11,7 @@ class Mechanism:
     name = ""
     pericardium_default = False
     Params = None
+    moves_whole_wall = False   # read by the dt law: beams then weigh as on passive walls
     variables: dict = {}  # name -> (dims, units, long_name) of what record()/summary() return
 
     @classmethod

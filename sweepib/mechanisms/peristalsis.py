@@ -79,6 +79,9 @@ class Peristalsis(WallTethers):
         self.duration = self.T if p.wave == "coupled" else 1.0 / p.f_ref
         self.amp = 0.5 * scene.structure.contraction * scene.structure.diameter
         self.window = np.sin(np.pi * self.s / L) ** 2 if p.conserve_lumen else None
+        # the widening moves the whole section, and its beams then need the passive walls'
+        # step where they set it (512 x 320 and its 256 x 160 proxy: docs/stability.md)
+        self.moves_whole_wall = p.conserve_lumen
 
     def displacement(self, t, out):
         p = self.scene.mechanism.params
