@@ -40,8 +40,8 @@ A_BEAM = 1.1      # at ds = h / 2; re-measured after the wall-junction fix (docs
 # 0.3 x (docs/stability_long.md, docs/accuracy.md). 4 x A_BEAM puts `auto`
 # at 0.3 x that law. The lumen-keeping peristaltic wave, which moves the whole
 # heart section, shows the same: at 512 x 320 (Wo 16) and at 256 x 160 with
-# k_beam x 16 it diverged at 0.6 x the A_BEAM law (t/T 0.24, 0.44) and ran at
-# 0.3 x, where the SPEC wave holds at 0.6 x (docs/stability.md).
+# k_beam x 16 it diverged at 0.6 x the A_BEAM law (t/T 0.24, 0.44), where the
+# SPEC wave holds, and ran at 0.3 x (docs/stability.md).
 A_BEAM_PASSIVE = 4.4
 A_MUSCLE = 0.45   # an envelope, not a fit: see docs/stability.md
 # The divergence-free coupling differentiates the kernel, which sees the

@@ -16,7 +16,12 @@
 # below the grid limit; 93 min per 2-period run on one core). The delta
 # coupling's 512^2 and 600^2 runs are 9-11 % and 6-8 % low. 256^2 gives
 # peristalsis +21 %, neuromechanical -23 % at about 10x the cost of this
-# preset.
+# preset. At the extremes no setting is shown within 5 % for
+# neuromechanical: at Wo = 0.3 it still rises at 600^2 (delta) and at 384^2
+# (divergence-free), at Wo = 16 it scatters per beat. Peristalsis at
+# Wo = 0.3 is within 1.9 % at 512^2; at Wo = 16 its divergence-free ladder
+# with mechanism.conserve_lumen converges (4.13 U at 384 x 240, about 1 %
+# from its limit; docs/coupling.md).
 # Time-step error at 128^2: < 0.03 %.
 # Run length (docs/settling.md): peristalsis settles within 0.1 U in 1-2
 # periods at every Wo. Neuromechanical at Wo >= 4 does not settle: the loop
