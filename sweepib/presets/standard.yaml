@@ -19,9 +19,9 @@
 # preset. At the extremes no setting is shown within 5 % for
 # neuromechanical: at Wo = 0.3 it still rises at 600^2 (delta) and at 384^2
 # (divergence-free), at Wo = 16 it scatters per beat. Peristalsis at
-# Wo = 0.3 is within 1.9 % at 512^2; at Wo = 16 its divergence-free ladder
-# with mechanism.conserve_lumen converges (4.13 U at 384 x 240, about 1 %
-# from its limit; docs/coupling.md).
+# Wo = 0.3 is within 1.9 % at 512^2; at Wo = 16 (with
+# mechanism.conserve_lumen) the two couplings are still 9 % apart at
+# 512 x 320 and neither ladder has converged (docs/coupling.md).
 # Time-step error at 128^2: < 0.03 %.
 # Run length (docs/settling.md): peristalsis settles within 0.1 U in 1-2
 # periods at every Wo. Neuromechanical at Wo >= 4 does not settle: the loop
