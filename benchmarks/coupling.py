@@ -51,38 +51,38 @@ SCENES = {m: str(ROOT / "sweeps" / "scenes" / f"{m}.yaml") for m in ("peristalsi
 OUT = ROOT / "results" / "bench"
 COUPLINGS = ["delta", "divergence_free"]
 COST_GRIDS = (128, 256, 512)
+COMMON = {"outputs.boundary": False}   # set in every sweep here
+CONSERVE = {"peristalsis": SCENES["peristalsis"]}   # the scene of the lumen-keeping-wave sweeps
 
 
 def conserve_wo16(nx: int, ny: int, periods: int, couplings=COUPLINGS, dt_safety=None) -> dict:
     """The sweep of peristalsis with the lumen-keeping wave at Wo = 16 on one finer (cropped) grid."""
     name = f"coupling-conserve-wo16{'' if nx == 256 else f'-{nx}'}{'' if dt_safety is None else '-dt'}"
     extra = {} if dt_safety is None else {"time.dt_safety": dt_safety}
-    return {name: {"name": name, "scenes": {"mechanism": {"peristalsis": SCENES["peristalsis"]}}, "preset": "none",
-                   "set": {"outputs.boundary": False, "grid.nx": nx, "grid.ny": ny, "grid.ly": 3.125e-4,
+    return {name: {"name": name, "scenes": {"mechanism": CONSERVE}, "preset": "none",
+                   "set": {**COMMON, "grid.nx": nx, "grid.ny": ny, "grid.ly": 3.125e-4,
                            "fluid.wo": 16.0, "time.periods": periods, "mechanism.conserve_lumen": True, **extra},
                    "grid": {"solver.coupling": list(couplings)}}}
 
 
 def sweeps(periods: float, grids, grids_wo03=(128, 256, 384, 512)) -> dict:
-    common = {"outputs.boundary": False}
-    conserve = {"peristalsis": SCENES["peristalsis"]}
     return {
         "coupling-settling": {"name": "coupling-settling", "scenes": {"mechanism": SCENES}, "preset": "none",
-                              "set": {**common, "grid.nx": 128, "grid.ny": 80, "grid.ly": 3.125e-4,
+                              "set": {**COMMON, "grid.nx": 128, "grid.ny": 80, "grid.ly": 3.125e-4,
                                       "time.periods": periods},
                               "grid": {"fluid.wo": [1.0, 4.0, 16.0], "solver.coupling": COUPLINGS}},
         # is the settled divergence-free flow at Wo = 16 grid-converged? (vs coupling-settling's 128 x 80)
         "coupling-wo16": {"name": "coupling-wo16", "scenes": {"mechanism": SCENES}, "preset": "none",
-                          "set": {**common, "grid.nx": 256, "grid.ny": 160, "grid.ly": 3.125e-4,
+                          "set": {**COMMON, "grid.nx": 256, "grid.ny": 160, "grid.ly": 3.125e-4,
                                   "fluid.wo": 16.0, "time.periods": 8, "solver.coupling": "divergence_free"}},
         # and on 384 x 240 (4 periods: its beams set dt = 1.0e-5 s)
         "coupling-wo16-384": {"name": "coupling-wo16-384", "scenes": {"mechanism": SCENES}, "preset": "none",
-                              "set": {**common, "grid.nx": 384, "grid.ny": 240, "grid.ly": 3.125e-4,
+                              "set": {**COMMON, "grid.nx": 384, "grid.ny": 240, "grid.ly": 3.125e-4,
                                       "fluid.wo": 16.0, "time.periods": 4, "solver.coupling": "divergence_free"}},
         # the SPEC's wave shrinks the lumen by 2 %, which sealed walls cannot follow: the same runs
         # (peristalsis) with targets that keep it (mechanism.conserve_lumen), and Wo = 16 on finer grids
-        "coupling-conserve": {"name": "coupling-conserve", "scenes": {"mechanism": conserve}, "preset": "none",
-                              "set": {**common, "grid.nx": 128, "grid.ny": 80, "grid.ly": 3.125e-4,
+        "coupling-conserve": {"name": "coupling-conserve", "scenes": {"mechanism": CONSERVE}, "preset": "none",
+                              "set": {**COMMON, "grid.nx": 128, "grid.ny": 80, "grid.ly": 3.125e-4,
                                       "time.periods": periods, "mechanism.conserve_lumen": True},
                               "grid": {"fluid.wo": [1.0, 4.0, 16.0], "solver.coupling": COUPLINGS}},
         **conserve_wo16(256, 160, 6),
@@ -96,11 +96,11 @@ def sweeps(periods: float, grids, grids_wo03=(128, 256, 384, 512)) -> dict:
         "coupling-ladder-wo03": {"name": "coupling-ladder-wo03",
                                  "scenes": {"mechanism": {"neuromechanical": SCENES["neuromechanical"]}},
                                  "preset": "none",
-                                 "set": {**common, "fluid.wo": 0.3, "time.periods": 2,
+                                 "set": {**COMMON, "fluid.wo": 0.3, "time.periods": 2,
                                          "solver.coupling": "divergence_free"},
                                  "zip": [{"grid.nx": list(grids_wo03), "grid.ny": list(grids_wo03)}]},
         "coupling-ladder": {"name": "coupling-ladder", "scenes": {"mechanism": SCENES}, "preset": "none",
-                            "set": {**common, "fluid.wo": 1.0, "time.periods": 2,
+                            "set": {**COMMON, "fluid.wo": 1.0, "time.periods": 2,
                                     "solver.coupling": "divergence_free"},
                             "zip": [{"grid.nx": list(grids), "grid.ny": list(grids)}],
                             # peristalsis has converged by 384^2 (docs/coupling.md): 512^2 for neuromechanical only
