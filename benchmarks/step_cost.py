@@ -91,8 +91,8 @@ def breakdown(model):
     # in place on the transform's output, as in the step; gamma = scale = 1,
     # delta = 0 (the same arithmetic) make it a projection, so repeated calls
     # keep the data at a fixed point instead of shrinking it to subnormals
-    parts["Fourier solve (x2)"] = 2 * best_time(lambda: kf.spectral_solve(
-        fl._rhs_hat_r, fl.lamx, fl.lamy, fl.gx, fl.gy, 1.0, 0.0, 1.0))
+    tables = kf.solve_factors(fl.gx, fl.gy, fl.lamx, fl.lamy, 1.0, 0.0, 1.0)
+    parts["Fourier solve (x2)"] = 2 * best_time(lambda: kf.spectral_solve(fl._rhs_hat_r, fl.gx, fl.gy, *tables))
     fwd = best_time(fl._fwd.execute)
     inv = best_time(fl._inv.execute)
     parts["FFT forward (2 x 2 real)"] = 2 * fwd

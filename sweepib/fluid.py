@@ -144,7 +144,22 @@ class FluidSolver:
             self._solve, self._stage_rhs = kf.spectral_solve, kf.stage_rhs
             self._potential = kf.potential_solve
         self.gx, self.gy, self.lamx, self.lamy = grid.symbols()
+        self._factors = {}   # (gamma, delta) -> the solve's per-mode tables
         self.fft_count = [0, 0]  # forward, inverse (for the benchmarks)
+
+    def solve_factors(self, gamma: float, delta: float) -> tuple:
+        """The solve kernel's tables for one (gamma, delta): made on a stage's
+        first use and kept (a run has two, plus the projection's; a few more
+        are kept should a caller change dt, the oldest dropped first)."""
+        key = (gamma, delta)
+        tables = self._factors.get(key)
+        if tables is None:
+            if len(self._factors) >= 6:
+                del self._factors[next(iter(self._factors))]
+            h = None if self.psi is None else self.grid.h
+            tables = self._factors[key] = kf.solve_factors(self.gx, self.gy, self.lamx, self.lamy,
+                                                           gamma, delta, self._scale, h)
+        return tables
 
     def _solve_stage(self, gamma, delta, out_plan, potential_force=False):
         """Transform the stage's rhs, solve (gamma - delta L_h) w = rhs and
@@ -153,15 +168,15 @@ class FluidSolver:
         the solve also adds the force of g (if ``potential_force``) and
         makes the new velocity's stream function."""
         self._forward()
+        tables = self.solve_factors(gamma, delta)
         if self.psi is None:
-            self._solve(self._rhs_hat_r, self.lamx, self.lamy, self.gx, self.gy, gamma, delta, self._scale)
+            self._solve(self._rhs_hat_r, self.gx, self.gy, *tables)
         else:
             if potential_force:
                 self._g_fwd.execute()
                 self.fft_count[0] += 1
             self._potential(self._rhs_hat_r, self._g_hat.view(np.float64), self._psi_hat.view(np.float64),
-                            self.lamx, self.lamy, self.gx, self.gy, gamma, delta, self._scale, self.grid.h,
-                            self._fbar, potential_force, self.u_mean)
+                            self.gx, self.gy, *tables, self._scale, self._fbar, potential_force, self.u_mean)
             self._psi_inv.execute()
             self.fft_count[1] += 1
         self._inverse(out_plan)

@@ -116,7 +116,7 @@ def test_kernels_match_reference(shape):
     r = rng.normal(size=(2, ny, nk)) + 1j * rng.normal(size=(2, ny, nk))
     ref = kf.spectral_solve_reference(r, gx, gy, lx, ly, 3.0, 0.2)
     o = r.copy()
-    kf.spectral_solve(o.view(np.float64), lx, ly, gx, gy, 3.0, 0.2, 0.5)
+    kf.spectral_solve(o.view(np.float64), gx, gy, *kf.solve_factors(gx, gy, lx, ly, 3.0, 0.2, 0.5))
     assert np.allclose(o, 0.5 * ref, rtol=1e-12, atol=1e-12)
 
 
@@ -175,6 +175,6 @@ def test_row_parallel_kernels_match_the_serial_ones_exactly():
     outs = []
     for kernel in (kf.spectral_solve, kf.spectral_solve_parallel):
         o = r.copy()
-        kernel(o.view(np.float64), lx, ly, gx, gy, 3.0, 0.2, 0.5)
+        kernel(o.view(np.float64), gx, gy, *kf.solve_factors(gx, gy, lx, ly, 3.0, 0.2, 0.5))
         outs.append(o)
     assert np.array_equal(outs[0], outs[1])

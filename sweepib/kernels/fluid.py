@@ -65,39 +65,36 @@ def _stage_rhs(ua, u, rho, h, with_advection, alpha, beta, out):
                     out[c, j, i] += alpha * u[c, j, i]
 
 
-def _spectral_solve(r, lamx, lamy, gx, gy, gamma, delta, scale):
+def _spectral_solve(r, gx, gy, b, ig):
     """Helmholtz solve and exact discrete projection, mode by mode, in place.
 
     With lam = lamx[i] + lamy[j] (the Laplacian symbol), w = r_hat /
     (gamma - delta lam), then w -= g (g . w) / |g|^2 (nothing where g = 0);
     r_hat is overwritten with scale * w (the inverse FFT's input, which FFTW
-    destroys).
+    destroys). The per-mode factors come as (ny, nx//2 + 1) tables from
+    ``solve_factors``: b = scale / (gamma - delta lam) and ig = b / |g|^2
+    (0 where g = 0). Reading them is cheaper than the two divisions a mode
+    would otherwise cost, which bound this loop (docs/performance.md).
 
     r is the float64 view of the (2, ny, nx//2 + 1) complex array, shape
     (2, ny, 2 (nx//2 + 1)), so each mode's real and imaginary parts are
-    handled by the same real factors. The factors are recomputed from the
-    1-D symbols rather than read from (ny, nx//2+1) tables: the update is
-    memory-bound, and fewer mode-sized streams make it faster.
+    handled by the same real factors.
     """
     ny, nk = r.shape[1], r.shape[2] // 2
     for j in prange(ny):
         g2 = gy[j]
-        ly = lamy[j]
         for i in range(nk):
-            b = scale / (gamma - delta * (lamx[i] + ly))
-            g1 = gx[i]
-            gg = g1 * g1 + g2 * g2
-            inv_gg = 1.0 / gg if gg > 0.0 else 0.0
+            bj, igj, g1 = b[j, i], ig[j, i], gx[i]
             for q in range(2):
                 k = 2 * i + q
-                wx = b * r[0, j, k]
-                wy = b * r[1, j, k]
-                proj = (g1 * wx + g2 * wy) * inv_gg
-                r[0, j, k] = wx - g1 * proj
-                r[1, j, k] = wy - g2 * proj
+                wx = r[0, j, k]
+                wy = r[1, j, k]
+                proj = (g1 * wx + g2 * wy) * igj
+                r[0, j, k] = bj * wx - g1 * proj
+                r[1, j, k] = bj * wy - g2 * proj
 
 
-def _potential_solve(r, g, psi, lamx, lamy, gx, gy, gamma, delta, scale, h, fbar, with_force, mean):
+def _potential_solve(r, g, psi, gx, gy, b, ig, c, scale, fbar, with_force, mean):
     """``_spectral_solve`` for the divergence-free coupling, in one pass.
 
     Before the solve the force of the stream-function spreading is added:
@@ -106,44 +103,48 @@ def _potential_solve(r, g, psi, lamx, lamy, gx, gy, gamma, delta, scale, h, fbar
     zero mode; nothing if ``with_force`` is False. After it, the stream
     function of the new velocity, psi_hat = h (-i gy w_x + i gx w_y) / |g|^2,
     goes to psi (ny, 2 (nx//2 + 1), the float view; zero where g = 0), and
-    the mean velocity to mean (2,). g is the float view of g_hat, like r.
+    the mean velocity to mean (2,). g is the float view of g_hat, like r;
+    b and ig are ``_spectral_solve``'s tables, c = h / |g|^2 (0 where g = 0).
     """
     ny, nk = r.shape[1], r.shape[2] // 2
     for j in prange(ny):
         g2 = gy[j]
-        ly = lamy[j]
         for i in range(nk):
-            b = scale / (gamma - delta * (lamx[i] + ly))
-            g1 = gx[i]
-            gg = g1 * g1 + g2 * g2
-            c = h / gg if gg > 0.0 else 0.0
+            bj, igj, cj, g1 = b[j, i], ig[j, i], c[j, i], gx[i]
             k = 2 * i
             rx, ix = r[0, j, k], r[0, j, k + 1]
             ry, iy = r[1, j, k], r[1, j, k + 1]
             if with_force:
                 gr, gi = g[j, k], g[j, k + 1]
-                rx -= c * g2 * gi
-                ix += c * g2 * gr
-                ry += c * g1 * gi
-                iy -= c * g1 * gr
+                rx -= cj * g2 * gi
+                ix += cj * g2 * gr
+                ry += cj * g1 * gi
+                iy -= cj * g1 * gr
                 if j == 0 and i == 0:
                     rx += fbar[0] / scale
                     ry += fbar[1] / scale
-            inv_gg = c / h
-            rx, ix, ry, iy = b * rx, b * ix, b * ry, b * iy
-            proj = (g1 * rx + g2 * ry) * inv_gg
-            rx -= g1 * proj
-            ry -= g2 * proj
-            proj = (g1 * ix + g2 * iy) * inv_gg
-            ix -= g1 * proj
-            iy -= g2 * proj
+            proj = (g1 * rx + g2 * ry) * igj
+            rx, ry = bj * rx - g1 * proj, bj * ry - g2 * proj
+            proj = (g1 * ix + g2 * iy) * igj
+            ix, iy = bj * ix - g1 * proj, bj * iy - g2 * proj
             r[0, j, k], r[0, j, k + 1] = rx, ix
             r[1, j, k], r[1, j, k + 1] = ry, iy
-            psi[j, k] = c * (g2 * ix - g1 * iy)
-            psi[j, k + 1] = c * (g1 * ry - g2 * rx)
+            psi[j, k] = cj * (g2 * ix - g1 * iy)
+            psi[j, k + 1] = cj * (g1 * ry - g2 * rx)
             if j == 0 and i == 0:
                 mean[0] = rx
                 mean[1] = ry
+
+
+def solve_factors(gx, gy, lamx, lamy, gamma, delta, scale, h=None):
+    """The solve kernels' per-mode tables (ny, nx//2 + 1): b = scale /
+    (gamma - delta lam), ig = b / |g|^2 and, given h, c = h / |g|^2 (both 0
+    where g = 0). Made once per (gamma, delta) of a run, outside the step."""
+    lam = lamx[None, :] + lamy[:, None]
+    gg = gx[None, :] ** 2 + gy[:, None] ** 2
+    inv_gg = np.divide(1.0, gg, out=np.zeros_like(gg), where=gg > 0.0)
+    b = scale / (gamma - delta * lam)
+    return (b, b * inv_gg) + (() if h is None else (h * inv_gg,))
 
 
 # Each kernel twice: serial (prange runs as range), and row-parallel for a
