@@ -42,7 +42,8 @@ FINE = ("fine", "fine-impedance")   # parts that rerun grid-ladder points which 
 
 def sweeps(ref: int, periods: float, grids=None):
     grids = sorted(set(grids or [n for n in GRIDS if n <= ref]) | {ref})
-    common = {"time.periods": periods, "outputs.boundary": False}
+    # the references and ladders are of the delta coupling (the divergence-free ones: benchmarks/coupling.py)
+    common = {"time.periods": periods, "outputs.boundary": False, "solver.coupling": "delta"}
     return {
         "grid": {"name": "grid", "scenes": {"mechanism": SCENES}, "set": {**common, "fluid.wo": 1.0},
                  "zip": [{"grid.nx": grids, "grid.ny": grids}]},

@@ -46,7 +46,8 @@ WO = [16.0, 8.0, 4.0]
 def sweeps(periods: float, fine_periods: float) -> dict:
     """The 128 x 80 runs, and 256 x 160 runs at Wo = 16 (is the settling the
     same on a grid that resolves the contracted gap better?)."""
-    common = {"grid.ly": 3.125e-4, "outputs.boundary": False}
+    # the delta coupling, whose leak these runs measure (the divergence-free ones: benchmarks/coupling.py)
+    common = {"grid.ly": 3.125e-4, "outputs.boundary": False, "solver.coupling": "delta"}
     return {
         "settling": {"name": "settling", "scenes": {"mechanism": SCENES}, "preset": "none",
                      "set": {**common, "grid.nx": 128, "grid.ny": 80, "time.periods": periods},

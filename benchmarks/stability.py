@@ -116,6 +116,8 @@ def scene_dict(name: str) -> dict:
     """A scene file as a mapping, read once per process (the files may change under a long run)."""
     if name not in _DICTS:
         _DICTS[name] = read_scene_dict(SCENES / f"{name}.yaml")
+        # the map is of the delta coupling's law (the divergence-free beam weight: docs/coupling.md)
+        _DICTS[name].setdefault("solver", {})["coupling"] = "delta"
     return _DICTS[name]
 
 

@@ -130,7 +130,8 @@ def test_effective_stiffness_adds_muscles_to_tethers():
 def test_passive_walls_get_the_long_run_beam_law():
     """Untethered beam points take A_BEAM_PASSIVE; fully tethered walls keep A_BEAM."""
     from sweepib.stability import A_BEAM, A_BEAM_PASSIVE
-    over = {"grid.nx": 128, "grid.ny": 128, "structure.k_beam": 1e-17 * 4 ** 4}   # beam-limited
+    over = {"grid.nx": 128, "grid.ny": 128, "structure.k_beam": 1e-17 * 4 ** 4,   # beam-limited
+            "solver.coupling": "delta"}
     k = {name: Model(_scene(name, **over)).k_eff for name in ("peristalsis", "impedance", "neuromechanical")}
     assert k["impedance"] == pytest.approx(k["peristalsis"] * A_BEAM_PASSIVE / A_BEAM)
     assert k["neuromechanical"] == pytest.approx(k["impedance"], rel=1e-3)   # + its small muscle term
@@ -182,7 +183,8 @@ def test_divergence_free_beams_get_their_own_weight_and_auto_holds_at_384():
     blows up within them (the limit the weight was measured from)."""
     from sweepib.stability import A_BEAM, A_BEAM_DF, Monitor
 
-    over = {"grid.nx": 128, "grid.ny": 128, "structure.k_beam": 1e-17 * 4 ** 4}   # beam-limited
+    over = {"grid.nx": 128, "grid.ny": 128, "structure.k_beam": 1e-17 * 4 ** 4,   # beam-limited
+            "solver.coupling": "delta"}
     k = {c: Model(_scene(**over, **{"solver.coupling": c})).k_eff for c in ("delta", "divergence_free")}
     assert k["divergence_free"] == pytest.approx(k["delta"] * A_BEAM_DF / A_BEAM)
 
