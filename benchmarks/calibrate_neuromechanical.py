@@ -7,8 +7,8 @@ and prints the peak contraction per pulse (1 - min gap / d), the arrival
 times of both fronts, u_mean and the rigid-wall drift; writes the table to
 docs/calibration.md.
 
-    .venv/bin/python benchmarks/calibrate_neuromechanical.py --nx 128 --periods 2 \
-        --couplings delta divergence_free 3e3 5e3 7e3
+    .venv/bin/python benchmarks/calibrate_neuromechanical.py --nx 128 --periods 2 3e3 5e3 7e3 \
+        --couplings delta divergence_free
 """
 import argparse
 import time
@@ -49,8 +49,8 @@ def main():
         "# Calibration of the neuromechanical scene",
         "",
         f"Command: `.venv/bin/python benchmarks/calibrate_neuromechanical.py --nx {args.nx} "
-        f"--periods {args.periods:g} --couplings {' '.join(args.couplings)} "
-        f"{' '.join(f'{k:g}' for k in args.k_muscle)}`",
+        f"--periods {args.periods:g} {' '.join(f'{k:g}' for k in args.k_muscle)} "
+        f"--couplings {' '.join(args.couplings)}`",
         "",
         f"Wo = 1, f = 1 Hz, grid {args.nx}x{args.nx}, coupled conduction, pericardium on. Target: "
         "peak contraction 0.80 +- 0.05, outflow arrival 0.6-0.8 T.",

@@ -1,11 +1,15 @@
 # Preset "paper": the paper's resolution (600 x 600, ds = h/2, 8 periods).
 # The paper's dt = 3.05e-5 s is above the stable limit of this engine's
 # calibrated walls at 600^2 (docs/stability.md), so the step is `auto`:
-# 1.2e-5 s for peristalsis (tethered heart), 6.0e-6 s for impedance and
-# neuromechanical (passive walls, A_BEAM_PASSIVE).
-# Cost measured on the 2-period 600^2 references (results/reference/): 40 min
-# (peristalsis), 85 min (neuromechanical) and 85-105 min (impedance) on one
-# core, so 8 periods take about 2.7 h, 5.7 h and 6-7 h per run.
+# 1.2e-5 s for peristalsis (tethered heart), 6.0e-6 s for impedance
+# (passive walls, A_BEAM_PASSIVE) and 3.3e-6 s for neuromechanical (passive
+# walls under the divergence-free coupling its scene uses, A_BEAM_DF).
+# Cost measured on the 2-period 600^2 references (results/reference/, delta
+# coupling): 40 min (peristalsis) and 85-105 min (impedance) on one core, so
+# 8 periods take about 2.7 h and 6-7 h per run. Neuromechanical: 85 min under
+# the delta coupling; under the divergence-free one not run at 600^2, but
+# its step costs 1.3-1.5x as much and it takes 1.8x the steps, so about
+# 3.5 h per 2 periods and 14 h per 8 (an estimate from the step cost).
 grid.nx: 600
 grid.ny: 600
 structure.ds_factor: 0.5
