@@ -183,8 +183,7 @@ def test_divergence_free_beams_get_their_own_weight_and_auto_holds_at_384():
     blows up within them (the limit the weight was measured from)."""
     from sweepib.stability import A_BEAM, A_BEAM_DF, Monitor
 
-    over = {"grid.nx": 128, "grid.ny": 128, "structure.k_beam": 1e-17 * 4 ** 4,   # beam-limited
-            "solver.coupling": "delta"}
+    over = {"grid.nx": 128, "grid.ny": 128, "structure.k_beam": 1e-17 * 4 ** 4}   # beam-limited
     k = {c: Model(_scene(**over, **{"solver.coupling": c})).k_eff for c in ("delta", "divergence_free")}
     assert k["divergence_free"] == pytest.approx(k["delta"] * A_BEAM_DF / A_BEAM)
 
