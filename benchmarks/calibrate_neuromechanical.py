@@ -19,6 +19,7 @@ import numpy as np
 import sweepib
 
 ROOT = Path(__file__).resolve().parents[1]
+SCENE = ROOT / "sweeps/scenes/neuromechanical.yaml"
 
 
 def main():
@@ -26,13 +27,14 @@ def main():
     ap.add_argument("k_muscle", nargs="+", type=float)
     ap.add_argument("--nx", type=int, default=128)
     ap.add_argument("--periods", type=float, default=2)
-    ap.add_argument("--couplings", nargs="+", default=["divergence_free"],
-                    choices=["delta", "divergence_free"], help="solver.coupling of the runs")
+    ap.add_argument("--couplings", nargs="+", choices=["delta", "divergence_free"],
+                    help="solver.coupling of the runs (default: the scene's)")
     ap.add_argument("--out", default=str(ROOT / "docs" / "calibration.md"))
     args = ap.parse_args()
+    args.couplings = args.couplings or [sweepib.load_scene(SCENE).solver.coupling]
     rows = []
     for coupling, km in ((c, k) for c in args.couplings for k in args.k_muscle):
-        sc = sweepib.load_scene(ROOT / "sweeps/scenes/neuromechanical.yaml", **{
+        sc = sweepib.load_scene(SCENE, **{
             "grid.nx": args.nx, "grid.ny": args.nx, "time.periods": args.periods,
             "mechanism.k_muscle": km, "outputs.boundary": False, "solver.coupling": coupling})
         t0 = time.perf_counter()
