@@ -6,6 +6,7 @@ import numpy as np
 from .fluid import FluidSolver
 from .forces import BeamForce, SpringForce, TargetForce
 from .grid import Grid
+from .kernels.forces import net_force
 from .mechanisms import get_mechanism
 from .stability import choose_dt, effective_stiffness
 from .stencil import PointStencil
@@ -91,7 +92,7 @@ class Model:
 
         def forcing(g, fbar):
             st.curl_spread(F, w, g)
-            F.sum(axis=0, out=fbar)
+            net_force(F, fbar)
             fbar *= per_area
         return forcing
 

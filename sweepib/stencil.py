@@ -28,11 +28,12 @@ class PointStencil:
         self.I = np.empty((n, 8), np.int64)
         self.W = np.empty((n, 8))
         self.D = np.empty((n, 8)) if slopes else None
+        self._scratch = np.empty((3, 2 * n)) if not slopes else None   # the cosine stencil's
 
     def at(self, X) -> "PointStencil":
         g = self.grid
         if self.D is None:
-            stencil(X, g.x0, g.y0, g.h, g.nx, g.ny, self.I, self.W)
+            stencil(X, g.x0, g.y0, g.h, g.nx, g.ny, self.I, self.W, self._scratch)
         else:
             stencil_peskin(X, g.x0, g.y0, g.h, g.nx, g.ny, self.I, self.W, self.D)
         return self

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from sweepib.kernels.delta import (interpolate, interpolate_reference, phi_reference, spread,
-                                   spread_reference)
+                                   spread_reference, stencil)
 
 
 @pytest.fixture
@@ -26,6 +26,26 @@ def test_partition_of_unity_and_moments(rng):
     m1 = (w * (r[:, None] - j[None, :])).sum(axis=1)
     assert np.abs(m1).max() < 0.03
     assert np.abs(m1).max() > 1e-3
+
+
+def test_stencil_weights_are_the_cosine_kernel_to_round_off(rng):
+    # the stencil's sines and cosines are polynomials, not libm calls:
+    # each weight must equal phi at its node's distance to within a few
+    # ulp (a polynomial one term short is off by ~1e-14), including
+    # points on a node (q = 0) and just below the next one (q -> 1)
+    n, h = 4000, 0.5
+    X = rng.uniform(-3.0, 3.0, (n, 2))
+    X[:8] = h * np.array([[0, 0], [1, -2], [-1, 3], [2, 1]] * 2) + np.array([[0, 0]] * 4 + [[-1e-15, 1e-15]] * 4)
+    I = np.empty((n, 8), np.int64)
+    W = np.empty((n, 8))
+    stencil(X, -4.0, -4.0, h, 16, 16, I, W, np.empty((3, 2 * n)))
+    for axis, origin in ((0, -4.0), (1, -4.0)):
+        nodes = I[:, 4 * axis: 4 * axis + 4]
+        s = (X[:, axis] - origin) / h
+        r = (s[:, None] - np.floor(s)[:, None] + 1.0) - np.arange(4)[None, :]   # 1 + q, q, q - 1, q - 2
+        assert np.array_equal(nodes, (np.floor(s)[:, None].astype(int) - 1 + np.arange(4)) % 16)
+        assert np.abs(W[:, 4 * axis: 4 * axis + 4] - phi_reference(r)).max() < 4e-16
+    assert np.allclose((W[:, :4] ** 2).sum(axis=1), 3.0 / 8.0, rtol=0, atol=1e-15)
 
 
 @pytest.mark.parametrize("shape", [(16, 16), (24, 40)])

@@ -35,6 +35,9 @@ def test_kernels_match_reference(st):
     kk = np.full(len(st.rigid), 3e6)
     kf.target_force(X, st.rigid, st.X0[st.rigid], kk, F)
     assert np.allclose(F, kf.target_force_reference(X, st.rigid, st.X0[st.rigid], kk), rtol=1e-12, atol=0)
+    total = np.empty(2)
+    kf.net_force(F, total)
+    assert np.array_equal(total, F.sum(axis=0))   # the same sum in the same order
 
 
 @pytest.mark.parametrize("which", ["spring", "beam", "muscle"])

@@ -26,48 +26,101 @@ import numpy as np
 from numba import njit
 
 
-@njit(cache=True, inline="always")
-def _nodes(s, n):
-    """The four periodic node indices floor(s) - 1 ... floor(s) + 2 along
-    one axis of n nodes for a coordinate s in cells (one modulo, not four)."""
-    i0 = (math.floor(s) - 1) % n
-    i1 = i0 + 1 if i0 + 1 < n else i0 + 1 - n
-    i2 = i1 + 1 if i1 + 1 < n else i1 + 1 - n
-    i3 = i2 + 1 if i2 + 1 < n else i2 + 1 - n
-    return (i0, i1, i2, i3)
+# The cosine stencil is made in two passes. The first runs over the 2n
+# cell coordinates (x of every point, then y) and computes each one's sine
+# and cosine by a polynomial: plain arithmetic on contiguous arrays, which
+# LLVM vectorises. The second writes the node indices and weights per
+# point. Scratch S (3, 2n) holds the coordinates (row 0) and the sines and
+# cosines (rows 1, 2). Measured against one pass calling math.sin and
+# math.cos: 10 ns a point instead of 40-47 (docs/performance.md).
+
+_SQRT_HALF = math.sqrt(0.5)
+_QUARTER_PI = 0.25 * math.pi
 
 
 @njit(cache=True, inline="always")
-def _axis(s, n):
-    """The four periodic node indices and kernel weights along one axis for
-    a coordinate s in cells.
-
-    With r = s - base in [1, 2) the four distances are r, r-1, r-2, r-3 and
-    cos(pi (r - k) / 2) cycles through c, s, -c, -s (c = cos, s = sin of
-    pi r / 2): one sine and one cosine instead of four cosines.
-    """
-    base = math.floor(s) - 1
-    theta = 0.5 * math.pi * (s - base)
-    c = math.cos(theta)
-    sn = math.sin(theta)
-    return _nodes(s, n), (0.25 * (1.0 + c), 0.25 * (1.0 + sn), 0.25 * (1.0 - c), 0.25 * (1.0 - sn))
+def _quarter_sin_cos(q):
+    """sin and cos of pi q / 2 for q in [0, 1), to about 1e-16: Taylor
+    series about pi / 4 in y = pi q / 2 - pi / 4 (|y| <= pi / 4; the first
+    terms left out are y^17 / 17! and y^18 / 18!, below 5e-17), and
+    sin(y + pi/4) = (sin y + cos y) / sqrt 2, cos(y + pi/4) = (cos y - sin y) / sqrt 2.
+    Unlike math.sin / math.cos (a libm call each), this vectorises."""
+    y = _QUARTER_PI * (2.0 * q - 1.0)
+    z = y * y
+    s = y * (1.0 + z * (-1.0 / 6.0 + z * (1.0 / 120.0 + z * (-1.0 / 5040.0 + z * (
+        1.0 / 362880.0 + z * (-1.0 / 39916800.0 + z * (1.0 / 6227020800.0 + z * (-1.0 / 1307674368000.0))))))))
+    c = 1.0 + z * (-0.5 + z * (1.0 / 24.0 + z * (-1.0 / 720.0 + z * (1.0 / 40320.0 + z * (
+        -1.0 / 3628800.0 + z * (1.0 / 479001600.0 + z * (-1.0 / 87178291200.0 + z * (1.0 / 20922789888000.0))))))))
+    return _SQRT_HALF * (s + c), _SQRT_HALF * (c - s)
 
 
 @njit(cache=True, inline="always")
-def _put(I, W, p, ix, iy, wx, wy):
-    """Row p of a stencil: x then y node indices and weights."""
-    for a in range(4):
-        I[p, a] = ix[a]
-        I[p, 4 + a] = iy[a]
-        W[p, a] = wx[a]
-        W[p, 4 + a] = wy[a]
+def _cell_coordinates(X, x0, y0, h, S):
+    """S[0, :n] / S[0, n:] <- the x / y coordinates of X (n, 2) in cells."""
+    inv_h = 1.0 / h
+    n = X.shape[0]
+    for p in range(n):
+        S[0, p] = (X[p, 0] - x0) * inv_h
+        S[0, n + p] = (X[p, 1] - y0) * inv_h
+
+
+@njit(cache=True)
+def _sin_cos_pass(s, sn, c):
+    """sn, c <- sin and cos of pi q / 2, q = s - floor(s), for cell coordinates s."""
+    for k in range(s.shape[0]):
+        sn[k], c[k] = _quarter_sin_cos(s[k] - math.floor(s[k]))
+
+
+@njit(cache=True, inline="always")
+def _first_node(s, n):
+    """The periodic index of node floor(s) - 1, the first of the four a
+    coordinate s (cells) reaches along an axis of n nodes (a modulo only for
+    a point more than a cell outside the box)."""
+    i = int(math.floor(s)) - 1
+    if i < 0:
+        i += n
+    elif i >= n:
+        i -= n
+    if i < 0 or i >= n:
+        i %= n
+    return i
+
+
+@njit(cache=True)
+def stencil(X, x0, y0, h, nx, ny, I, W, S):
+    """The delta stencil of points X (n, 2), m, on an (ny, nx) grid:
+    I[p, :4] / I[p, 4:] the periodic x / y node indices, W[p, :4] / W[p, 4:]
+    their weights; S (3, 2n) is scratch. With q = s - floor(s) the four
+    nodes floor(s) - 1 ... floor(s) + 2 lie at distances 1 + q, q, 1 - q,
+    2 - q and weigh (1 - sin t) / 4, (1 + cos t) / 4, (1 + sin t) / 4,
+    (1 - cos t) / 4 with t = pi q / 2: one sine and one cosine per axis,
+    the cost of a spread or an interpolation, so a point set used several
+    times in a step computes its stencil once."""
+    n = X.shape[0]
+    _cell_coordinates(X, x0, y0, h, S)
+    _sin_cos_pass(S[0], S[1], S[2])
+    for p in range(n):
+        ix = _first_node(S[0, p], nx)
+        iy = _first_node(S[0, n + p], ny)
+        for a in range(4):
+            I[p, a] = ix + a if ix + a < nx else ix + a - nx
+            I[p, 4 + a] = iy + a if iy + a < ny else iy + a - ny
+        for ax in range(2):
+            k = p + ax * n
+            o = 4 * ax
+            sn = S[1, k]
+            c = S[2, k]
+            W[p, o] = 0.25 * (1.0 - sn)
+            W[p, o + 1] = 0.25 * (1.0 + c)
+            W[p, o + 2] = 0.25 * (1.0 + sn)
+            W[p, o + 3] = 0.25 * (1.0 - c)
 
 
 @njit(cache=True, inline="always")
 def _axis_peskin(s):
     """Weights and slopes (per cell) of Peskin's 4-point kernel at the four
-    nodes of ``_axis``: with q = s - floor(s) in [0, 1) and
-    R = sqrt(1 + 4 q - 4 q^2), the distances 1+q, q, q-1, q-2 weigh
+    nodes from ``_first_node(s)``: with q = s - floor(s) and
+    R = sqrt(1 + 4 q - 4 q^2), the distances 1 + q, q, 1 - q, 2 - q weigh
     (3 - 2q - R) / 8, (3 - 2q + R) / 8, (1 + 2q + R) / 8, (1 + 2q - R) / 8.
 
     The divergence-free coupling differentiates the kernel, so it needs
@@ -90,31 +143,24 @@ def _axis_peskin(s):
 def stencil_peskin(X, x0, y0, h, nx, ny, I, W, D):
     """``stencil`` with Peskin's 4-point kernel, and its slopes
     D[p, :4] / D[p, 4:] (d phi / d(X / h)) at the x / y nodes: the
-    divergence-free coupling's stencil."""
+    divergence-free coupling's stencil. One pass (a square root per axis
+    costs less than the cosine kernel's trigonometry; a separate vectorised
+    pass for it gains nothing)."""
     inv_h = 1.0 / h
     for p in range(X.shape[0]):
         sx = (X[p, 0] - x0) * inv_h
         sy = (X[p, 1] - y0) * inv_h
         wx, dx = _axis_peskin(sx)
         wy, dy = _axis_peskin(sy)
-        _put(I, W, p, _nodes(sx, nx), _nodes(sy, ny), wx, wy)
+        ix = _first_node(sx, nx)
+        iy = _first_node(sy, ny)
         for a in range(4):
+            I[p, a] = ix + a if ix + a < nx else ix + a - nx
+            I[p, 4 + a] = iy + a if iy + a < ny else iy + a - ny
+            W[p, a] = wx[a]
+            W[p, 4 + a] = wy[a]
             D[p, a] = dx[a]
             D[p, 4 + a] = dy[a]
-
-
-@njit(cache=True)
-def stencil(X, x0, y0, h, nx, ny, I, W):
-    """The delta stencil of points X (n, 2), m, on an (ny, nx) grid:
-    I[p, :4] / I[p, 4:] the periodic x / y node indices, W[p, :4] / W[p, 4:]
-    their weights. Computing it is most of the cost of a spread or an
-    interpolation (two sines, two cosines per point), so a point set used
-    several times in a step computes it once."""
-    inv_h = 1.0 / h
-    for p in range(X.shape[0]):
-        ix, wx = _axis((X[p, 0] - x0) * inv_h, nx)
-        iy, wy = _axis((X[p, 1] - y0) * inv_h, ny)
-        _put(I, W, p, ix, iy, wx, wy)
 
 
 @njit(cache=True)
@@ -190,7 +236,7 @@ def spread(X, F, w, x0, y0, h, out):
     """Add w * F (n, 2) at points X (n, 2), m, onto out (2, ny, nx)."""
     I = np.empty((X.shape[0], 8), np.int64)
     W = np.empty((X.shape[0], 8))
-    stencil(X, x0, y0, h, out.shape[2], out.shape[1], I, W)
+    stencil(X, x0, y0, h, out.shape[2], out.shape[1], I, W, np.empty((3, 2 * X.shape[0])))
     spread_stencil(I, W, F, w, out)
 
 
@@ -199,7 +245,7 @@ def interpolate(X, u, x0, y0, h, out):
     """Velocity of the field u (2, ny, nx) at points X (n, 2) into out (n, 2)."""
     I = np.empty((X.shape[0], 8), np.int64)
     W = np.empty((X.shape[0], 8))
-    stencil(X, x0, y0, h, u.shape[2], u.shape[1], I, W)
+    stencil(X, x0, y0, h, u.shape[2], u.shape[1], I, W, np.empty((3, 2 * X.shape[0])))
     interpolate_stencil(I, W, u, out)
 
 

@@ -75,6 +75,20 @@ def muscle_force(X, pairs, rest, k, F):
         F[j, 1] -= t * dy
 
 
+@njit(cache=True)
+def net_force(F, out):
+    """out (2,) <- the sum of F (n, 2) over the points, in point order (as
+    NumPy's F.sum(axis=0), which costs 15-20 us for a few thousand points
+    against 1 us here: the divergence-free coupling needs it twice a step)."""
+    sx = 0.0
+    sy = 0.0
+    for p in range(F.shape[0]):
+        sx += F[p, 0]
+        sy += F[p, 1]
+    out[0] = sx
+    out[1] = sy
+
+
 # ---------------------------------------------------------------------------
 # NumPy references
 # ---------------------------------------------------------------------------
