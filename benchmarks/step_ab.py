@@ -1,0 +1,72 @@
+"""Step cost of two source trees side by side (an A/B of a code change).
+
+    python benchmarks/step_ab.py OLD_TREE [NEW_TREE] [--rounds 3]
+
+OLD_TREE is a checkout of the code before the change (``git worktree add
+/tmp/old <commit>``); NEW_TREE defaults to this repository. Each round runs
+one fresh process per tree, alternately, and each process times
+``Model.step()`` of the peristalsis and neuromechanical scenes at the
+standard grid (128 x 80, cropped box) and at 256², in thread time (median
+of 5 blocks after 30 warm-up steps), so a busy second core or a drifting
+machine weighs on both trees alike. Prints one JSON line per process.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+GRIDS = {"128x80": {"grid.nx": 128, "grid.ny": 80, "grid.ly": 3.125e-4},
+         "256x256": {"grid.nx": 256, "grid.ny": 256}}
+
+
+def measure(tree: Path) -> dict:
+    """ms per step of each scene and grid, with the code of ``tree``."""
+    sys.path.insert(0, str(tree))
+    import numpy as np
+    import sweepib
+    from sweepib.model import Model
+    assert Path(sweepib.__file__).resolve().is_relative_to(tree.resolve()), sweepib.__file__
+    out = {}
+    for mech in ("peristalsis", "neuromechanical"):
+        for name, grid in GRIDS.items():
+            scene = sweepib.load_scene(tree / f"sweeps/scenes/{mech}.yaml", **grid,
+                                       **{"solver.fft_planner": "FFTW_MEASURE"})
+            m = Model(scene)
+            for _ in range(30):
+                m.step()
+            steps = 300 if name == "128x80" else 80
+            blocks = []
+            for _ in range(5):
+                t = time.thread_time()
+                for _ in range(steps):
+                    m.step()
+                blocks.append((time.thread_time() - t) / steps * 1e3)
+            out[f"{mech} {name}"] = round(float(np.median(blocks)), 4)
+    return out
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("old", type=Path)
+    ap.add_argument("new", type=Path, nargs="?", default=ROOT)
+    ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--measure", action="store_true", help=argparse.SUPPRESS)   # the child process
+    args = ap.parse_args(argv)
+    if args.measure:
+        print(json.dumps(measure(args.old)))
+        return 0
+    for r in range(args.rounds):
+        for label, tree in (("old", args.old), ("new", args.new)):
+            res = subprocess.run([sys.executable, __file__, str(tree), "--measure"], capture_output=True,
+                                 text=True, check=True)
+            print(f"round {r + 1} {label}: {res.stdout.strip()}", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
