@@ -40,6 +40,7 @@ def test_curl_kernels_match_their_numpy_references():
     rng = np.random.default_rng(0)
     g = Grid(48, 40, 1.2, 1.0)
     X, F = _points(rng, 25, g), rng.normal(size=(25, 2))
+    X[3:6] += [[2.0 * g.lx, 0.0], [0.0, -3.0 * g.ly], [-0.3 * g.lx, 1.2 * g.ly]]   # outside the box: wrapped
     st = PointStencil(g, 25, slopes=True).at(X)
     w = 0.5 / g.h ** 2
     out = np.zeros(g.shape)
