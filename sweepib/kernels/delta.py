@@ -93,9 +93,9 @@ def stencil(X, x0, y0, h, nx, ny, I, W, S):
     their weights; S (3, 2n) is scratch. With q = s - floor(s) the four
     nodes floor(s) - 1 ... floor(s) + 2 lie at distances 1 + q, q, 1 - q,
     2 - q and weigh (1 - sin t) / 4, (1 + cos t) / 4, (1 + sin t) / 4,
-    (1 - cos t) / 4 with t = pi q / 2: one sine and one cosine per axis,
-    the cost of a spread or an interpolation, so a point set used several
-    times in a step computes its stencil once."""
+    (1 - cos t) / 4 with t = pi q / 2: one sine and one cosine per axis.
+    Computing it costs about as much as a spread through it, so a point set
+    used several times in a step computes its stencil once."""
     n = X.shape[0]
     _cell_coordinates(X, x0, y0, h, S)
     _sin_cos_pass(S[0], S[1], S[2])
