@@ -8,7 +8,8 @@ one fresh process per tree, alternately, and each process times
 ``Model.step()`` of the peristalsis and neuromechanical scenes at the
 standard grid (128 x 80, cropped box) and at 256², in thread time (median
 of 5 blocks after 30 warm-up steps), so a busy second core or a drifting
-machine weighs on both trees alike. Prints one JSON line per process.
+machine weighs on both trees alike. Prints one JSON line per process, then
+each case's range and its new/old ratio per round.
 """
 from __future__ import annotations
 
@@ -60,11 +61,17 @@ def main(argv=None) -> int:
     if args.measure:
         print(json.dumps(measure(args.old)))
         return 0
+    runs = {"old": [], "new": []}
     for r in range(args.rounds):
         for label, tree in (("old", args.old), ("new", args.new)):
             res = subprocess.run([sys.executable, __file__, str(tree), "--measure"], capture_output=True,
                                  text=True, check=True)
+            runs[label].append(json.loads(res.stdout))
             print(f"round {r + 1} {label}: {res.stdout.strip()}", flush=True)
+    for case in runs["old"][0]:
+        old, new = ([run[case] for run in runs[k]] for k in ("old", "new"))
+        print(f"{case:26s} old {min(old):.4f}-{max(old):.4f} ms, new {min(new):.4f}-{max(new):.4f} ms, "
+              f"new/old per round {', '.join(f'{n / o:.2f}' for o, n in zip(old, new))}")
     return 0
 
 
