@@ -7,6 +7,7 @@ For each grid and thread count, one process times, side by side:
   4 inverse per step), executed with the solver's own pyFFTW plans;
 * each piece of the step (interpolation, forces + mechanism, spreading,
   stage rhs, Fourier solve, FFTs) called exactly as the step calls it;
+* the step's own FFTs timed inside the step, against the floor's;
 * a straightforward NumPy implementation of the same step (vectorised
   spreading/interpolation with np.add.at / fancy indexing, numpy.fft);
 * allocations inside the step loop (tracemalloc over many steps);
@@ -103,6 +104,37 @@ def breakdown(model):
     parts["FFT inverse (2 x 2 real)"] = 2 * inv
     floor = 2 * fwd + 2 * inv
     return floor, parts
+
+
+class _TimedPlan:
+    """A pyFFTW plan whose ``execute`` adds its thread time to ``spent[key]``."""
+
+    def __init__(self, plan, spent, key):
+        self.plan, self.spent, self.key = plan, spent, key
+
+    def execute(self):
+        t = time.thread_time()
+        self.plan.execute()
+        self.spent[self.key] += time.thread_time() - t
+
+
+def ffts_in_step(model, seconds=1.0):
+    """Per-step thread time of the step's own transforms, timed where the
+    step calls them (the floor times the same plans back to back, which
+    keeps their arrays in cache). The caller discards the model afterwards."""
+    fl = model.fluid
+    spent = {"fwd": 0.0, "inv": 0.0, "inv_half": 0.0}
+    for key in spent:
+        attr = "_" + key
+        setattr(fl, attr, _TimedPlan(getattr(fl, attr), spent, key))
+    model.step()
+    for key in spent:
+        spent[key] = 0.0
+    steps, t = 0, time.perf_counter()
+    while time.perf_counter() - t < seconds or steps < 10:
+        model.step()
+        steps += 1
+    return sum(spent.values()) / steps
 
 
 class NumpyStep:
@@ -289,6 +321,8 @@ def main():
                 floor, parts = breakdown(warm_model(mech, n, th))
                 row = dict(mechanism=mech, grid=n, threads=th, step=step, floor=floor, parts=parts,
                            points=m.structure.n)
+                if th == 1:
+                    row["ffts_in_step"] = ffts_in_step(warm_model(mech, n, th))
                 if th == 1 and n <= args.numpy_max:
                     ref = NumpyStep(warm_model(mech, n, th))
                     row["numpy_step"] = best_time(ref.step, min_time=1.0, repeats=3)
@@ -314,7 +348,9 @@ def write(rows, cold, warm, skips=()):
         {"step": ("run", [r["step"] for r in rows], {"units": "s"}),
          "floor": ("run", [r["floor"] for r in rows], {"units": "s", "long_name": "4 fwd + 4 inv real FFTs"}),
          "parts": (("run", "part"), [[r["parts"][k] for k in names] for r in rows], {"units": "s"}),
-         "numpy_step": ("run", [r.get("numpy_step", np.nan) for r in rows], {"units": "s"})},
+         "numpy_step": ("run", [r.get("numpy_step", np.nan) for r in rows], {"units": "s"}),
+         "ffts_in_step": ("run", [r.get("ffts_in_step", np.nan) for r in rows],
+                          {"units": "s", "long_name": "the step's own FFTs, timed inside the step"})},
         coords={"mechanism": ("run", [r["mechanism"] for r in rows]), "grid": ("run", [r["grid"] for r in rows]),
                 "threads": ("run", [r["threads"] for r in rows]), "part": names},
         attrs={"cold_startup_s": cold, "warm_startup_s": warm})
@@ -340,6 +376,17 @@ def write(rows, cold, warm, skips=()):
             continue
         lines.append(f"| {r['mechanism']} | {r['grid']}² | " + " | ".join(f"{r['parts'][k] * 1e3:.3f}" for k in names)
                      + f" | {sum(r['parts'].values()) * 1e3:.3f} | {r['step'] * 1e3:.3f} |")
+    lines += ["", "## The FFTs inside the step (single thread)", "",
+              "The floor runs the plans back to back, so their arrays stay in cache; inside the step the "
+              "same transforms follow other work on other arrays. Timed where the step calls them "
+              "(thread time around each `execute`, summed per step):", "",
+              "| mechanism | grid | floor (ms) | FFTs inside the step (ms) | inside / floor | "
+              "step / FFTs inside |", "|---|---|---|---|---|---|"]
+    for r in rows:
+        if "ffts_in_step" in r:
+            lines.append(f"| {r['mechanism']} | {r['grid']}² | {r['floor'] * 1e3:.3f} | "
+                         f"{r['ffts_in_step'] * 1e3:.3f} | {r['ffts_in_step'] / r['floor']:.2f} | "
+                         f"{r['step'] / r['ffts_in_step']:.2f} |")
     if skips:
         lines += ["", "## What a scene can skip: speed-up of each skip, side by side", "",
                   "Default step = 128² or 256² full box with every always-on skip. A speed-up is the step without "
