@@ -257,7 +257,9 @@ def report(cubes, args):
                 lines.append(f"| {r['mechanism']} | {_fit(r)} |")
         lines += ["", FIT_NOTE, ""]
         plot(rows, cubes)
-        lines += ["![error vs wall time](accuracy.png)", ""]
+        lines += ["![error vs wall time](accuracy.png)", "",
+                  "The dashed curve is the neuromechanical ladder under the divergence-free coupling, its "
+                  "scene's default (docs/coupling.md); the ladders of this page pin the delta coupling.", ""]
     if "wo" in cubes:
         c = cubes["wo"]
         lines += [f"## Womersley extremes (grid ladder to {max(WO_GRIDS)}², f = 1 Hz, dt auto)", "",
@@ -374,6 +376,26 @@ def skips(cubes, args):
     (ROOT / "docs" / "skips.md").write_text("\n".join(lines) + "\n")
 
 
+def divergence_free_neuromechanical(rows, ref):
+    """The neuromechanical ladder under the divergence-free coupling (the
+    scene's default since 2026-12-13; docs/coupling.md, results/bench/
+    coupling-ladder.nc): wall time and u_mean error per grid, against its own
+    ``ref``² run where that is ok, else against the delta ``ref``² reference
+    of this ladder. Empty if that benchmark has not run."""
+    path = ROOT / "results" / "bench" / "coupling-ladder.nc"
+    if not path.exists():
+        return []
+    c = io.read(path).sel(mechanism="neuromechanical")
+    ok = [int(nx) for nx in c.nx.values if str(c.status.sel(nx=nx).values) == "ok"]
+    if ref in ok:
+        u_ref, against = float(c.u_mean.sel(nx=ref)), f"its own {ref}² run"
+    else:
+        u_ref = next(r["u_mean"] for r in rows if r["mechanism"] == "neuromechanical" and r["nx"] == ref)
+        against = f"the delta {ref}² run"
+    return [dict(nx=nx, wall=float(c.wall_time.sel(nx=nx)), against=against,
+                 err=abs(float(c.u_mean.sel(nx=nx)) - u_ref) / abs(u_ref)) for nx in ok if nx != ref]
+
+
 def plot(rows, cubes):
     import matplotlib
 
@@ -382,22 +404,30 @@ def plot(rows, cubes):
     ref = max(r["nx"] for r in rows)
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, (ax, ax_abs) = plt.subplots(1, 2, figsize=(10, 4.2))
+    fig, (ax, ax_abs) = plt.subplots(1, 2, figsize=(10, 5.4))
     # impedance's u_mean is ~0.001-0.007 U and changes sign with the grid: its
     # error is shown in units of U (right), the others relative (left)
     for mech in sorted({r["mechanism"] for r in rows}):
         a, key = (ax_abs, "err_abs") if mech == "impedance" else (ax, "err_mean")
         rr = [r for r in rows if r["mechanism"] == mech and r["nx"] > 0 and r[key] > 0]
-        a.loglog([r["wall"] for r in rr], [r[key] for r in rr], "o-", label=mech)
+        a.loglog([r["wall"] for r in rr], [r[key] for r in rr], "o-", label=f"{mech} (delta coupling)")
         for r in rr:
             a.annotate(f"{r['nx']}", (r["wall"], r[key]), fontsize=7, xytext=(3, 3), textcoords="offset points")
             if r["nx"] in presets.values():   # the presets at their h (they crop the box; the ladder runs the full box)
                 a.plot(r["wall"], r[key], "s", ms=11, mfc="none", color="k")
+    df = divergence_free_neuromechanical(rows, ref)
+    if df:
+        ax.loglog([r["wall"] for r in df], [r["err"] for r in df], "o--", color="C3",
+                  label=f"neuromechanical, divergence-free\n(its scene's default; against {df[0]['against']})")
+        for r in df:
+            ax.annotate(f"{r['nx']}", (r["wall"], r["err"]), fontsize=7, xytext=(3, -9), textcoords="offset points")
+            if r["nx"] in presets.values():
+                ax.plot(r["wall"], r["err"], "s", ms=11, mfc="none", color="k")
     for a in (ax, ax_abs):
         a.plot([], [], "s", ms=9, mfc="none", color="k",
                label="presets " + ", ".join(f"{k} ({v}²)" for k, v in presets.items() if v != ref))
         a.set_xlabel("wall time per run (s)")
-        a.legend(fontsize=8)
+        a.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.16))
     ax.axhline(0.05, color="k", ls=":", lw=0.8)
     ax.set_ylabel("relative error of u_mean")
     ax_abs.set_ylabel("|error of u_mean| (units of U)")
