@@ -156,6 +156,45 @@ def _small_vars(path) -> xr.Dataset:
         return ds[keep].load()
 
 
+def finished_cells(path) -> dict[str, xr.Dataset]:
+    """The run cells of a gathered cube (status not ``missing`` or
+    ``excluded``) by job digest, each as the small Dataset its job file gave
+    (:func:`_small_vars`), so :func:`build_cube` can rebuild the cube where
+    the job files are gone: a clone keeps the cubes, not the jobs folders.
+    Samples and periods no variable of the cell has are dropped."""
+    if not Path(path).exists():
+        return {}
+    cube = read(path)
+    sweep_dims = cube.status.dims
+    undo = {f"run_{c}": c for c in cube.coords}          # build_cube's renaming of swept names
+    own = ("status", "reason", "job", *CUBE_ATTRS)
+    names = [n for n, v in cube.data_vars.items() if v.dims[:len(sweep_dims)] == sweep_dims
+             and len(v.dims) - len(sweep_dims) <= 1 and undo.get(n, n) not in own]
+    cells = {}
+    for index in np.ndindex(cube.status.shape):
+        at = dict(zip(sweep_dims, index))
+        status = str(cube.status[at].values)
+        if status in ("missing", "excluded"):
+            continue
+        cell = cube[names].isel(at, drop=True)
+        cell = cell.drop_vars([c for c in cell.coords if c not in cell.dims])
+        for dim in [d for d in ("time", *_RAGGED) if d in cell.dims]:
+            has = np.zeros(cell.sizes[dim], bool)
+            for v in cell.data_vars.values():
+                if v.dims == (dim,):
+                    has |= np.isfinite(v.values)
+            last = has.nonzero()[0].max() + 1 if has.any() else 0
+            cell = cell.isel({dim: np.flatnonzero(has) if dim == "time" else slice(0, last)})
+        cell = cell.rename({n: undo[n] for n in cell.data_vars if n in undo})
+        cell.attrs = {"status": status, "reason": str(cube.reason[at].values)}
+        for k in CUBE_ATTRS:
+            x = float(cube[f"run_{k}" if f"run_{k}" in cube else k][at])
+            if np.isfinite(x):
+                cell.attrs[k] = x
+        cells[str(cube.job[at].values)] = cell
+    return cells
+
+
 def build_cube(dims, extra, cells, attrs) -> xr.Dataset:
     """Assemble job results into one labelled Dataset.
 
@@ -165,10 +204,11 @@ def build_cube(dims, extra, cells, attrs) -> xr.Dataset:
         The sweep axes in order; the cube's leading dims.
     extra : list of (name, dim, values, attrs)
         Non-dimension coordinates (the other keys of ``zip`` groups).
-    cells : list of (index, digest, path)
+    cells : list of (index, digest, source)
         One per job: its position in the cube and its result file (which
-        may not exist yet: status ``missing``). Points of the cube without a
-        cell were excluded (status ``excluded``).
+        may not exist yet: status ``missing``), or a cell of an earlier cube
+        (:func:`finished_cells`). Points of the cube without a cell were
+        excluded (status ``excluded``).
     attrs : dict
         Global attributes (the sweep file ...).
 
@@ -187,10 +227,13 @@ def build_cube(dims, extra, cells, attrs) -> xr.Dataset:
     var_attrs: dict[str, dict] = {}
     for index, dig, path in cells:
         digest[index] = dig
-        if not Path(path).exists():
+        if isinstance(path, xr.Dataset):
+            ds = path
+        elif not Path(path).exists():
             status[index] = "missing"
             continue
-        ds = _small_vars(path)
+        else:
+            ds = _small_vars(path)
         status[index] = ds.attrs.get("status", "unknown")
         reason[index] = ds.attrs.get("reason", "")
         for k in CUBE_ATTRS:

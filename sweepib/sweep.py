@@ -368,6 +368,8 @@ def run_sweep(sweep: Sweep | str | os.PathLike | dict, *, preset: str | None = N
     """
     from tqdm import tqdm
 
+    from . import io
+
     if not isinstance(sweep, Sweep):
         sweep = load_sweep(sweep, preset)
     if n_jobs < 1:
@@ -389,12 +391,15 @@ def run_sweep(sweep: Sweep | str | os.PathLike | dict, *, preset: str | None = N
         if rehash(sweep, results=results):   # a new scene key must not rerun finished jobs
             log.info("%s: job files moved to the digests of the current scene keys", sweep.name)
         allowed = ("ok",) if retry_failed else FINISHED
+        kept = io.finished_cells(layout.cube)   # jobs gathered before whose files are gone
         todo, seen = [], set()
         for job in jobs:
             status = job_status(layout.job_file(job.digest))
             if status not in allowed and _reuse(layout, job.digest, allowed):
                 status = job_status(layout.job_file(job.digest))
                 report.reused += 1
+            if status is None and job.digest in kept:
+                status = kept[job.digest].attrs["status"]
             if status in allowed:
                 report.statuses[job.digest] = status
                 report.skipped += 1
@@ -430,7 +435,8 @@ def run_sweep(sweep: Sweep | str | os.PathLike | dict, *, preset: str | None = N
             report.statuses.setdefault(job.digest, "missing")
             status = report.statuses[job.digest]
             if status != "ok":
-                reason = (_job_attrs(layout.job_file(job.digest)) or {}).get("reason", "")
+                source = _job_source(layout, job.digest, kept)
+                reason = (source.attrs if not isinstance(source, Path) else _job_attrs(source) or {}).get("reason", "")
                 report.problems.append((job.label(), status, reason))
         if gather_cube:
             report.cube = gather(sweep, results=results)
@@ -471,6 +477,12 @@ def _resolved_values(sweep: Sweep, jobs: list[Job]) -> list[list[tuple]]:
     return out
 
 
+def _job_source(layout: Layout, digest: str, kept: dict):
+    """A job's result file, or its cell of the last gathered cube if the file is gone."""
+    path = layout.job_file(digest)
+    return kept[digest] if not path.exists() and digest in kept else path
+
+
 def gather(sweep: Sweep | str | os.PathLike | dict, *, preset: str | None = None,
            results: str | os.PathLike = "results") -> Path:
     """Read a sweep's job files into ``<results>/<name>.nc`` and return its path.
@@ -481,7 +493,9 @@ def gather(sweep: Sweep | str | os.PathLike | dict, *, preset: str | None = None
     jobs), plus ``status``, ``reason``, ``job`` (the digest: the job file is
     ``<results>/<name>/jobs/<job>.nc``), ``wall_time``, ``setup_time``,
     ``job_time``. Jobs not run yet are NaN with status ``missing``,
-    excluded points ``excluded``. The per-run signatures
+    excluded points ``excluded``. A job whose file is gone (a clone keeps
+    the cube, not the jobs folder) keeps its cell of the cube being
+    replaced, if that cube holds its digest. The per-run signatures
     (:data:`sweepib.diagnostics.SUMMARY_VARIABLES`: ``u_peak``,
     ``backflow_fraction`` ... per pulse, ``wave_speed``, ``bidirectional``,
     ``peak_to_wave`` ...) are always there (NaN where not measured); a
@@ -501,8 +515,13 @@ def gather(sweep: Sweep | str | os.PathLike | dict, *, preset: str | None = None
     extra = [(key.split(".")[1] if key.split(".")[1] not in sweep.dims() else key.replace(".", "_"),
               a.name, [v[j] for v in values[n]], {"scene_key": key})
              for n, a in enumerate(sweep.axes) for j, key in enumerate(a.keys) if j > 0]
-    cells = [(job.index, job.digest, layout.job_file(job.digest)) for job in jobs]
-    missing = sum(not p.exists() for _, _, p in cells)
+    kept = io.finished_cells(layout.cube)   # where a job file is gone, its cell of the last cube
+    cells = [(job.index, job.digest, _job_source(layout, job.digest, kept)) for job in jobs]
+    from_cube = sum(not isinstance(p, Path) for _, _, p in cells)
+    if from_cube:
+        log.info("%s: %d of %d jobs taken from %s (their job files are not here)",
+                 sweep.name, from_cube, len(jobs), layout.cube)
+    missing = sum(isinstance(p, Path) and not p.exists() for _, _, p in cells)
     if missing:
         log.warning("%s: %d of %d jobs have no result yet (status 'missing')", sweep.name, missing, len(jobs))
     attrs = {

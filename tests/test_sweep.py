@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import xarray as xr
 import yaml
 
 import sweepib
@@ -20,7 +21,7 @@ from sweepib import cli, io
 from sweepib.errors import SceneError
 from sweepib.plan import expand, known_presets, load_preset, load_sweep
 from sweepib.simulation import Simulation
-from sweepib.sweep import Layout, run_job, run_sweep
+from sweepib.sweep import Layout, gather, run_job, run_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENES = ROOT / "sweeps" / "scenes"
@@ -245,6 +246,43 @@ def test_failure_is_recorded_and_the_sweep_goes_on(tmp_path):
     # rerunning leaves recorded failures alone; --retry-failed reruns them
     assert run_sweep(sw, results=tmp_path, progress=False, gather_cube=False).ran == 0
     assert run_sweep(sw, results=tmp_path, progress=False, retry_failed=True, gather_cube=False).ran == 1
+    # without the job files the diverged cell (reason, truncated series, swept dt) survives a regather
+    shutil.copy2(rep.cube, tmp_path / "before.nc")
+    shutil.rmtree(tmp_path / "fail" / "jobs")
+    same_cube(gather(sw, results=tmp_path), tmp_path / "before.nc")
+    again = run_sweep(sw, results=tmp_path, progress=False)
+    assert again.ran == 0 and again.counts() == {"ok": 1, "diverged": 1} and again.problems == rep.problems
+
+
+def same_cube(a, b):
+    """Cubes equal in every variable and coordinate, with their attributes
+    (the global ones name the sweep's source and jobs folder)."""
+    a, b = io.read(a), io.read(b)
+    a.attrs, b.attrs = {}, {}
+    xr.testing.assert_identical(a, b)
+
+
+def test_a_clone_without_the_jobs_folder_keeps_the_cube(cube, tmp_path):
+    """The repository keeps cubes, not jobs folders: regathering (as a
+    benchmark's --analyse-only does) or extending the sweep must keep every
+    cell of the cube whose job file is gone, and rerun only what is new."""
+    _, reference = cube
+    gone = tmp_path / "results"
+    (gone / "wo" / "jobs").mkdir(parents=True)
+    shutil.copy2(reference / "wo.nc", gone / "wo.nc")
+    first = expand(tiny_sweep())[0]
+    shutil.copy2(reference / "wo" / "jobs" / f"{first.digest}.nc", gone / "wo" / "jobs")  # one job file left
+    same_cube(gather(tiny_sweep(), results=gone), reference / "wo.nc")
+    grown = run_sweep(tiny_sweep(wo=(1, 2, 3), mechanisms=("peristalsis",)), results=gone, n_jobs=1,
+                      progress=False)
+    assert (grown.ran, grown.skipped) == (1, 2) and grown.counts() == {"ok": 3}
+    ds, ref = io.read(grown.cube), io.read(reference / "wo.nc")
+    xr.testing.assert_identical(ds.u_section.sel(wo=[1, 2]), ref.u_section.sel(mechanism=["peristalsis"]))
+    # the cube now lacks impedance: a cell is kept only while the cube holds it
+    assert (io.read(gather(tiny_sweep(), results=gone)).status.sel(mechanism="impedance") == "missing").all()
+    # a scene that changed (new digest) is not answered by the old cell
+    changed = io.read(gather(tiny_sweep(periods=0.06, mechanisms=("peristalsis",)), results=gone))
+    assert (changed.status == "missing").all()
 
 
 def test_a_crashing_job_is_written_as_failed(tmp_path, monkeypatch):
