@@ -1,6 +1,6 @@
 # Preset "standard": the default of `make sweep-wo` / `make sweep-freq`
 # (128 x 80 cells, h = 3.9e-6 m: 9 cells across the tube; 4 periods; about
-# a minute per run on one core, `make sweep-wo` 10.3 min on 2 cores,
+# a minute per run on one core, `make sweep-wo` 9.5 min on 2 cores,
 # docs/performance.md). Neuromechanical runs use the divergence-free
 # coupling (set in sweeps/scenes/neuromechanical.yaml), peristalsis and
 # impedance the delta coupling.
