@@ -63,7 +63,7 @@ def best_time(fn, min_time=0.3, repeats=5):
 def scene(mech, n, threads):
     """The delta coupling's step (the one the breakdown and the NumPy baseline
     spell out); the divergence-free step of the neuromechanical default costs
-    1.3-1.5x as much, measured in benchmarks/coupling.py."""
+    1.4-1.6x as much, measured in benchmarks/coupling.py."""
     return sweepib.load_scene(ROOT / f"sweeps/scenes/{mech}.yaml", **{
         "grid.nx": n, "grid.ny": n, "solver.fft_threads": threads, "solver.fft_planner": "FFTW_MEASURE",
         "solver.coupling": "delta"})
@@ -360,7 +360,7 @@ def write(rows, cold, warm, skips=()):
              "from the same process, side by side. The floor is the 4 forward + 4 inverse real 2D FFTs",
              "the two-stage scheme needs per step, run with the solver's own pyFFTW plans. The step is the",
              "delta coupling's; the divergence-free one (the neuromechanical scene's default) adds 2 + 2",
-             "transforms and costs 1.3-1.5x as much (docs/coupling.md).", "",
+             "transforms and costs 1.4-1.6x as much (docs/coupling.md).", "",
              "| mechanism | grid | threads | points | step (ms) | floor (ms) | step / floor | NumPy step / ours | alloc per step |",
              "|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
