@@ -150,6 +150,10 @@ def main():
     specs = sweeps(args.ref, args.periods, args.grids)
     cubes = {}
     for part in args.parts:
+        kept, cube = ROOT / "results" / "bench" / f"accuracy_{part}.nc", OUT / f"{part}.nc"
+        if kept.exists() and not cube.exists():   # a clone: gather keeps the committed cube's cells
+            OUT.mkdir(parents=True, exist_ok=True)
+            io.write(io.read(kept), cube)
         if not args.analyse_only:
             # a fine part reruns points whose job, shared with the grid ladder, diverged under the old law
             run_sweep(specs[part], results=OUT, n_jobs=args.jobs, retry_failed=part in FINE)
@@ -167,8 +171,9 @@ def main():
 def fill_diverged(grid, fine, part):
     """Grid-ladder points whose default-dt run diverged, taken from the fine
     part ``part`` (the same point rerun at a smaller step) where that one is
-    ok. Their status becomes "ok (rerun, dt ...)" and their ``part`` the fine
-    part's name (else "grid"); the diverged run stays in its job file."""
+    ok: every variable of the point becomes the rerun's. Their status becomes
+    "ok (rerun, dt ...)" and their ``part`` the fine part's name (else
+    "grid"); the diverged run stays in its job file."""
     grid = grid.copy(deep=True)
     grid["status"] = grid.status.astype(object)
     if "part" not in grid:
@@ -179,8 +184,9 @@ def fill_diverged(grid, fine, part):
             at = dict(mechanism=mech, nx=nx)
             if nx not in grid.nx.values or str(f.status.values) != "ok" or str(grid.status.sel(**at).values) == "ok":
                 continue
-            for v in ("u_mean", "u_section", "wall_time", "steps", "dt", "job"):
-                grid[v].loc[at] = f[v].values
+            for v in sorted(set(grid.data_vars) & set(f.data_vars) - {"status", "part"}):   # the whole run
+                cell = grid[v].loc[at]
+                grid[v].loc[at] = f[v].reindex({d: cell[d] for d in f[v].dims}).values
             grid["status"].loc[at] = f"ok (rerun, dt {float(f.dt):.3g} s)"
             grid["part"].loc[at] = part
     return grid
@@ -202,7 +208,9 @@ def keep_reference(cube, args):
             kept.append(f"- {mech}: no reference at {args.ref}²: the run {status} ({str(c.reason.values)})")
             continue
         name = f"{mech}_{args.ref}_wo1.nc"
-        shutil.copyfile(OUT / part / "jobs" / f"{str(c.job.values)}.nc", dest / name)
+        run = OUT / part / "jobs" / f"{str(c.job.values)}.nc"
+        if run.exists() or not (dest / name).exists():   # a clone has the copy, not the jobs folder
+            shutil.copyfile(run, dest / name)
         kept.append(f"- `{name}`: {args.ref} x {args.ref}, ds = h/2, dt {float(c.dt):.3g} s, "
                     f"{args.periods:g} periods from rest, status {status}, {float(c.wall_time) / 60:.0f} min on "
                     f"one core (part `{part}`, job {str(c.job.values)})")

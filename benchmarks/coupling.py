@@ -261,18 +261,11 @@ def conserve_wo16_table(cube, coarse, nx, ny) -> list[str]:
 
 
 def delta_ladder(name: str):
-    """The delta-coupling ladder of docs/accuracy.md (results/bench/accuracy/<name>.nc), with the
-    points rerun at a smaller step filled in; None if it has not been run."""
-    from accuracy import FINE, fill_diverged
-
-    nc = OUT / "accuracy" / f"{name}.nc"
-    if not nc.exists():
-        return None
-    delta = io.read(nc)
-    for part in FINE if name == "grid" else ():   # the Wo = 1 points rerun at a smaller step
-        if (OUT / "accuracy" / f"{part}.nc").exists():
-            delta = fill_diverged(delta, io.read(OUT / "accuracy" / f"{part}.nc"), part)
-    return delta
+    """The delta-coupling ladder of docs/accuracy.md as benchmarks/accuracy.py
+    keeps it (results/bench/accuracy_<name>.nc, in git: the grid ladder with
+    its points rerun at a smaller step filled in); None if it has not been run."""
+    nc = OUT / f"accuracy_{name}.nc"
+    return io.read(nc) if nc.exists() else None
 
 
 def ladder_table(cube, delta, refs: dict) -> list[str]:

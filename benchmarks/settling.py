@@ -200,7 +200,12 @@ def main():
     for name, spec in sweeps(args.periods, args.fine_periods).items():
         if not args.analyse_only:
             run_sweep(spec, results=OUT, n_jobs=args.jobs)
-        cube = io.read(gather(spec, results=OUT))
+        if args.analyse_only and not (OUT / name / "jobs").exists():
+            # a clone has the cube alone, gathered before scene keys were added (so its job digests
+            # are not those of the current code): analyse it as it is
+            cube = io.read(OUT / f"{name}.nc")
+        else:
+            cube = io.read(gather(spec, results=OUT))
         if name == "settling-lumen":
             lines += ["## Lumen area (8 periods from rest)", "",
                       "The loop's fluid is a closed region of an incompressible flow, so the area between its "

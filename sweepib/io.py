@@ -169,7 +169,8 @@ def finished_cells(path) -> dict[str, xr.Dataset]:
     undo = {f"run_{c}": c for c in cube.coords}          # build_cube's renaming of swept names
     own = ("status", "reason", "job", *CUBE_ATTRS)
     names = [n for n, v in cube.data_vars.items() if v.dims[:len(sweep_dims)] == sweep_dims
-             and len(v.dims) - len(sweep_dims) <= 1 and undo.get(n, n) not in own]
+             and len(v.dims) - len(sweep_dims) <= 1 and undo.get(n, n) not in own
+             and np.issubdtype(v.dtype, np.number)]   # (an analysis's own labels are not job values)
     cells = {}
     for index in np.ndindex(cube.status.shape):
         at = dict(zip(sweep_dims, index))
@@ -188,7 +189,8 @@ def finished_cells(path) -> dict[str, xr.Dataset]:
         cell = cell.rename({n: undo[n] for n in cell.data_vars if n in undo})
         cell.attrs = {"status": status, "reason": str(cube.reason[at].values)}
         for k in CUBE_ATTRS:
-            x = float(cube[f"run_{k}" if f"run_{k}" in cube else k][at])
+            var = f"run_{k}" if f"run_{k}" in cube else k
+            x = float(cube[var][at]) if var in cube else np.nan   # (older cubes lack some)
             if np.isfinite(x):
                 cell.attrs[k] = x
         cells[str(cube.job[at].values)] = cell

@@ -1,0 +1,59 @@
+"""The benchmarks' pages match the data kept in the repository.
+
+A clone holds the gathered cubes (results/bench/*.nc) and the pages made
+from them (docs/), not the jobs folders the benchmarks ran in. Rebuilding
+the pages there (``--analyse-only``) must give back the committed pages and
+cubes unchanged: nothing is rerun, no cell turns ``missing``, and a page
+whose tables drifted from its data (or from the analysis code) fails here.
+"""
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import xarray as xr
+
+from sweepib import io
+
+ROOT = Path(__file__).resolve().parents[1]
+KEPT = ["docs/accuracy.md", "docs/coupling.md", "docs/skips.md", "docs/settling.md", "docs/stability.md",
+        "results/reference/README.md"]
+ANALYSES = [["accuracy.py", "--analyse-only"], ["coupling.py", "--analyse-only"],
+            ["settling.py", "--analyse-only"], ["stability.py", "--render"]]
+
+
+def tracked_files():
+    out = subprocess.run(["git", "ls-files"], cwd=ROOT, capture_output=True, text=True)
+    if out.returncode != 0:
+        pytest.fail(f"git ls-files failed: {out.stderr}")
+    return [f for f in out.stdout.splitlines() if (ROOT / f).is_file()]
+
+
+@pytest.fixture(scope="module")
+def clone(tmp_path_factory):
+    """The tracked files alone, as a clone has them, after both analyses."""
+    dest = tmp_path_factory.mktemp("clone")
+    for f in tracked_files():
+        (dest / f).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(ROOT / f, dest / f)
+    for script, flag in ANALYSES:
+        run = subprocess.run([sys.executable, f"benchmarks/{script}", flag], cwd=dest,
+                             capture_output=True, text=True, timeout=300,
+                             env={"PATH": "/usr/bin:/bin", "MPLBACKEND": "Agg", "HOME": str(dest)})
+        assert run.returncode == 0, run.stderr[-3000:]
+    return dest
+
+
+@pytest.mark.parametrize("page", KEPT)
+def test_pages_rebuild_unchanged_from_the_kept_cubes(clone, page):
+    assert (clone / page).read_text() == (ROOT / page).read_text(), page
+
+
+def test_kept_cubes_survive_the_rebuild(clone):
+    cubes = [ROOT / f for f in tracked_files() if f.startswith("results/bench/") and f.endswith(".nc")]
+    assert len(cubes) > 10
+    for nc in cubes:
+        a, b = io.read(nc), io.read(clone / nc.relative_to(ROOT))
+        a.attrs, b.attrs = {}, {}   # (they name the folder the cube was gathered in)
+        xr.testing.assert_identical(a, b)
