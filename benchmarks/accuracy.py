@@ -251,14 +251,19 @@ def report(cubes, args):
              "on this 2-core machine.", ""]
     if "grid" in cubes:
         rows = analyse_grid(cubes["grid"], args.periods, "grid")
+        rich = {r["mechanism"]: r["richardson"] for r in rows if r["nx"] < 0}
         lines += ["## Grid ladder (Wo = 1, f = 1 Hz, dt auto)", "",
+                  "Where Richardson extrapolation applies (table below), `error vs Richardson` is the error "
+                  "against the extrapolated grid limit, which the finest run (the reference) misses too.", "",
                   "| mechanism | grid | cells across d | steps | wall (s) | u_mean | error u_mean | abs. error (U) "
-                  "| error u(t), last period | status |",
-                  "|---|---|---|---|---|---|---|---|---|---|"]
+                  "| error vs Richardson | error u(t), last period | status |",
+                  "|---|---|---|---|---|---|---|---|---|---|---|"]
         for r in (r for r in rows if r["nx"] > 0):
+            limit = rich.get(r["mechanism"], np.nan)
             lines.append(f"| {r['mechanism']} | {r['nx']}² | {3.5e-5 / (5e-4 / r['nx']):.1f} | {r['steps']} | "
                          f"{r['wall']:.0f} | {_fmt(r['u_mean'], '{:.4f}')} | {_fmt(r['err_mean'])} | "
-                         f"{_fmt(r['err_abs'], '{:.4f}')} | {_fmt(r['err_series'])} | {r['status']} |")
+                         f"{_fmt(r['err_abs'], '{:.4f}')} | {_fmt(abs(r['u_mean'] - limit) / abs(limit))} | "
+                         f"{_fmt(r['err_series'])} | {r['status']} |")
         lines += ["", FIT_HEAD.replace("| Wo ", ""), "|---|---|---|---|---|"]
         for r in rows:
             if r["nx"] < 0:
