@@ -161,13 +161,16 @@ def finished_cells(path) -> dict[str, xr.Dataset]:
     ``excluded``) by job digest, each as the small Dataset its job file gave
     (:func:`_small_vars`), so :func:`build_cube` can rebuild the cube where
     the job files are gone: a clone keeps the cubes, not the jobs folders.
-    Samples and periods no variable of the cell has are dropped."""
+    Samples and periods no variable of the cell has are dropped. A cell that
+    kept its scene is keyed by that scene's digest under the current code
+    (as :func:`sweepib.sweep.rehash` does for job files, so a new scene key
+    does not orphan it), else by the digest it was gathered under."""
     if not Path(path).exists():
         return {}
     cube = read(path)
     sweep_dims = cube.status.dims
     undo = {f"run_{c}": c for c in cube.coords}          # build_cube's renaming of swept names
-    own = ("status", "reason", "job", *CUBE_ATTRS)
+    own = ("status", "reason", "job", "scene", *CUBE_ATTRS)
     names = [n for n, v in cube.data_vars.items() if v.dims[:len(sweep_dims)] == sweep_dims
              and len(v.dims) - len(sweep_dims) <= 1 and undo.get(n, n) not in own
              and np.issubdtype(v.dtype, np.number)]   # (an analysis's own labels are not job values)
@@ -188,12 +191,19 @@ def finished_cells(path) -> dict[str, xr.Dataset]:
             cell = cell.isel({dim: np.flatnonzero(has) if dim == "time" else slice(0, last)})
         cell = cell.rename({n: undo[n] for n in cell.data_vars if n in undo})
         cell.attrs = {"status": status, "reason": str(cube.reason[at].values)}
+        digest = str(cube.job[at].values)
+        if "scene" in cube and str(cube.scene[at].values):
+            cell.attrs["scene"] = str(cube.scene[at].values)
+            try:
+                digest = scene_from_yaml(cell.attrs["scene"]).digest()
+            except Exception:   # a scene the current code no longer reads: keep its old digest
+                pass
         for k in CUBE_ATTRS:
             var = f"run_{k}" if f"run_{k}" in cube else k
             x = float(cube[var][at]) if var in cube else np.nan   # (older cubes lack some)
             if np.isfinite(x):
                 cell.attrs[k] = x
-        cells[str(cube.job[at].values)] = cell
+        cells[digest] = cell
     return cells
 
 
@@ -224,6 +234,7 @@ def build_cube(dims, extra, cells, attrs) -> xr.Dataset:
     status = np.full(shape, "excluded", dtype=object)
     reason = np.full(shape, "", dtype=object)
     digest = np.full(shape, "", dtype=object)
+    scenes = np.full(shape, "", dtype=object)
     scal = {k: np.full(shape, np.nan) for k in CUBE_ATTRS}
     found: dict[str, dict] = {}      # var name -> {index: DataArray}
     var_attrs: dict[str, dict] = {}
@@ -238,6 +249,7 @@ def build_cube(dims, extra, cells, attrs) -> xr.Dataset:
             ds = _small_vars(path)
         status[index] = ds.attrs.get("status", "unknown")
         reason[index] = ds.attrs.get("reason", "")
+        scenes[index] = ds.attrs.get("scene", "")
         for k in CUBE_ATTRS:
             if k in ds.attrs:
                 scal[k][index] = float(ds.attrs[k])
@@ -296,6 +308,9 @@ def build_cube(dims, extra, cells, attrs) -> xr.Dataset:
         "long_name": "job status: ok, diverged, failed, interrupted, missing (not run), excluded"})
     data["reason"] = (names, reason.astype(str), {"long_name": "why the job did not finish ok"})
     data["job"] = (names, digest.astype(str), {"long_name": "job digest: the job file is <jobs_folder>/<job>.nc"})
+    if any(scenes.ravel()):   # (cubes gathered before cubes kept them have none)
+        data["scene"] = (names, scenes.astype(str), {"long_name": "the job's resolved scene (YAML), as its "
+                                                                  "job file holds it"})
     # a run attribute named like a swept key (``dt``) keeps the run's value as ``run_dt``
     data = {(f"run_{k}" if k in coords else k): v for k, v in data.items()}
     attrs = dict(attrs, sweepib_version=__version__)

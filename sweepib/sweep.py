@@ -490,12 +490,13 @@ def gather(sweep: Sweep | str | os.PathLike | dict, *, preset: str | None = None
     The cube has one dimension per sweep axis (``mechanism``, ``wo`` ...):
     scalars of every job (``u_mean``) on those dims, per-period values with
     ``pulse`` (``u_pulse``), time series with ``time`` (t/T, aligned across
-    jobs), plus ``status``, ``reason``, ``job`` (the digest: the job file is
-    ``<results>/<name>/jobs/<job>.nc``), ``wall_time``, ``setup_time``,
-    ``job_time``. Jobs not run yet are NaN with status ``missing``,
-    excluded points ``excluded``. A job whose file is gone (a clone keeps
-    the cube, not the jobs folder) keeps its cell of the cube being
-    replaced, if that cube holds its digest. The per-run signatures
+    jobs), plus ``status``, ``reason``, ``scene`` (its YAML), ``job`` (the
+    digest: the job file is ``<results>/<name>/jobs/<job>.nc``),
+    ``wall_time``, ``setup_time``, ``job_time``. Jobs not run yet are NaN
+    with status ``missing``, excluded points ``excluded``. A job whose file
+    is gone (a clone keeps the cube, not the jobs folder) keeps its cell of
+    the cube being replaced, if that cube holds it
+    (:func:`sweepib.io.finished_cells`). The per-run signatures
     (:data:`sweepib.diagnostics.SUMMARY_VARIABLES`: ``u_peak``,
     ``backflow_fraction`` ... per pulse, ``wave_speed``, ``bidirectional``,
     ``peak_to_wave`` ...) are always there (NaN where not measured); a

@@ -20,6 +20,7 @@ import sweepib
 from sweepib import cli, io
 from sweepib.errors import SceneError
 from sweepib.plan import expand, known_presets, load_preset, load_sweep
+from sweepib.scene import scene_from_yaml
 from sweepib.simulation import Simulation
 from sweepib.sweep import Layout, gather, run_job, run_sweep
 
@@ -283,6 +284,26 @@ def test_a_clone_without_the_jobs_folder_keeps_the_cube(cube, tmp_path):
     # a scene that changed (new digest) is not answered by the old cell
     changed = io.read(gather(tiny_sweep(periods=0.06, mechanisms=("peristalsis",)), results=gone))
     assert (changed.status == "missing").all()
+
+
+def test_a_cube_cell_is_found_by_its_scene_after_a_digest_change(cube, tmp_path):
+    """Cubes keep each job's scene, so a cell gathered under another digest
+    (as a new scene key makes: same run, new hash) is re-keyed by the digest
+    its scene has now; a cube without scenes can only match the old digest."""
+    _, reference = cube
+    (tmp_path / "wo").mkdir()
+    ref = io.read(reference / "wo.nc")
+    assert ref.scene.dims == ("mechanism", "wo")
+    at = dict(mechanism="impedance", wo=2)
+    assert scene_from_yaml(str(ref.scene.sel(**at).values)).digest() == str(ref.job.sel(**at).values)
+    stale = ref.copy(deep=True)
+    stale["job"] = stale.job.astype(object)
+    stale["job"].loc[at] = "0123456789abcdef"    # gathered under an older digest
+    io.write(stale, tmp_path / "wo.nc")
+    same_cube(gather(tiny_sweep(), results=tmp_path), reference / "wo.nc")
+    io.write(stale.drop_vars("scene"), tmp_path / "wo.nc")
+    again = io.read(gather(tiny_sweep(), results=tmp_path))
+    assert str(again.status.sel(**at).values) == "missing" and (again.status == "ok").sum() == 3
 
 
 def test_a_crashing_job_is_written_as_failed(tmp_path, monkeypatch):
