@@ -17,6 +17,7 @@ import xarray as xr
 
 from . import __version__
 from .diagnostics import OUTPUT_VARIABLES, SUMMARY_VARIABLES
+from .errors import SceneError
 from .grid import Grid
 from .scene import scene_from_yaml
 
@@ -196,7 +197,7 @@ def finished_cells(path) -> dict[str, xr.Dataset]:
             cell.attrs["scene"] = str(cube.scene[at].values)
             try:
                 digest = scene_from_yaml(cell.attrs["scene"]).digest()
-            except Exception:   # a scene the current code no longer reads: keep its old digest
+            except SceneError:   # a scene the current code no longer reads: keep its old digest
                 pass
         for k in CUBE_ATTRS:
             var = f"run_{k}" if f"run_{k}" in cube else k
