@@ -7,9 +7,10 @@
 # Cost measured on the 2-period 600^2 references (results/reference/, delta
 # coupling): 40 min (peristalsis) and 85-105 min (impedance) on one core, so
 # 8 periods take about 2.7 h and 6-7 h per run. Neuromechanical: 85 min under
-# the delta coupling; under the divergence-free one not run at 600^2, but
-# its step costs 1.4-1.6x as much and it takes 1.8x the steps, so about
-# 3.5 h per 2 periods and 14 h per 8 (an estimate from the step cost).
+# the delta coupling; under the divergence-free one its step costs 1.4-1.6x
+# as much and it takes 1.8x the steps: the 600^2 run of docs/coupling.md
+# (598 000 steps per 2 periods) goes at 44 steps/s on one core, 3.7 h per
+# 2 periods and about 15 h per 8.
 grid.nx: 600
 grid.ny: 600
 structure.ds_factor: 0.5
