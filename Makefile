@@ -11,7 +11,7 @@ JOBS   ?= 2
 BACKEND ?= loky
 SCHEDULER ?=
 
-.PHONY: all run test sweep-wo sweep-freq report bench bench-stability bench-step bench-accuracy bench-settling bench-coupling calibrate clean-venv
+.PHONY: all run test sweep-wo sweep-freq report bench bench-stability bench-step bench-accuracy bench-settling bench-coupling bench-contraction calibrate clean-venv
 
 all: run
 
@@ -43,7 +43,7 @@ report: $(STAMP)
 	$(BIN)/sweepib report --preset $(PRESET) --jobs $(JOBS) --backend $(BACKEND) $(if $(SCHEDULER),--scheduler $(SCHEDULER))
 
 ## benchmarks (tables in docs/, data in results/bench/)
-bench: bench-stability bench-step bench-accuracy bench-settling bench-coupling
+bench: bench-stability bench-step bench-accuracy bench-settling bench-coupling bench-contraction
 
 ## largest stable dt map, fitted law, dt: auto and divergence checks -> docs/stability.md,
 ## and long runs where beams set the step -> docs/stability_long.md
@@ -66,6 +66,10 @@ bench-settling: $(STAMP)
 ## delta against divergence-free coupling: step cost, lumen and settling, Wo = 1 ladder -> docs/coupling.md (resumable)
 bench-coupling: $(STAMP)
 	$(BIN)/python benchmarks/coupling.py
+
+## neuromechanical peak contraction and u_mean against k_muscle, grid by grid -> docs/contraction.md (resumable)
+bench-contraction: $(STAMP)
+	$(BIN)/python benchmarks/contraction.py
 
 ## neuromechanical muscle calibration at Wo = 1, 1 Hz -> docs/calibration.md
 calibrate: $(STAMP)

@@ -30,6 +30,7 @@ sys.path.insert(0, str(ROOT))
 
 from sweepib import io  # noqa: E402
 from sweepib.sweep import run_sweep  # noqa: E402
+from pages import write_page  # noqa: E402
 
 SCENES = {m: str(ROOT / "sweeps" / "scenes" / f"{m}.yaml") for m in ("peristalsis", "impedance", "neuromechanical")}
 OUT = ROOT / "results" / "bench" / "accuracy"
@@ -312,9 +313,7 @@ def report(cubes, args):
         if "skip" in cubes:
             skips(cubes, args)
         return
-    marker = "<!-- accuracy-tables:end -->"   # hand-written findings below it are kept
-    old = page.read_text() if page.exists() else ""
-    page.write_text("\n".join(lines) + "\n" + marker + (old.split(marker, 1)[1] if marker in old else "\n"))
+    write_page(page, "\n".join(lines) + "\n", "<!-- accuracy-tables:end -->")
     if "skip" in cubes:
         skips(cubes, args)
     for p, c in cubes.items():

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 import sweepib
+from pages import write_page
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENE = ROOT / "sweeps/scenes/neuromechanical.yaml"
@@ -66,11 +67,7 @@ def main():
         lines.append(f"| {r['coupling']} | {r['k_muscle']:g} | {r['status']} | {fmt(r['contraction'])} | {fmt(r['arrival_out'])} "
                      f"| {fmt(r['arrival_in'])} | {r['gap_end']:.3f} | {r['u_mean']:.3f} | {r['drift']:.4f} "
                      f"| {r['wall']:.0f} |")
-    # keep any hand-written notes below the marker
-    out = Path(args.out)
-    marker = "<!-- calibration-table:end -->"
-    rest = out.read_text().split(marker, 1)[1] if out.exists() and marker in out.read_text() else ""
-    out.write_text("\n".join(lines) + "\n" + marker + rest)
+    write_page(Path(args.out), "\n".join(lines) + "\n", "<!-- calibration-table:end -->")
 
 
 if __name__ == "__main__":

@@ -46,6 +46,7 @@ from settling import lumen_table  # noqa: E402
 from sweepib import io  # noqa: E402
 from sweepib.scene import load_scene  # noqa: E402
 from sweepib.sweep import gather, rehash, run_sweep  # noqa: E402
+from pages import write_page  # noqa: E402
 
 SCENES = {m: str(ROOT / "sweeps" / "scenes" / f"{m}.yaml") for m in ("peristalsis", "neuromechanical")}
 OUT = ROOT / "results" / "bench"
@@ -411,9 +412,7 @@ def main():
             lines += [f"## Wo = 1 grid ladder, {spec['set']['time.periods']} periods, full box", ""]
             lines += ladder_table(cube, delta_ladder("grid"), refs)
     page = ROOT / "docs" / "coupling.md"
-    marker = "<!-- coupling-tables:end -->"
-    old = page.read_text() if page.exists() else ""
-    page.write_text("\n".join(lines) + "\n" + marker + (old.split(marker, 1)[1] if marker in old else "\n"))
+    write_page(page, "\n".join(lines) + "\n", "<!-- coupling-tables:end -->")
     print(page)
 
 

@@ -37,6 +37,7 @@ sys.path.insert(0, str(ROOT))
 from sweepib import io  # noqa: E402
 from sweepib.signatures import remaining_drift  # noqa: E402
 from sweepib.sweep import gather, run_sweep  # noqa: E402
+from pages import write_page  # noqa: E402
 
 SCENES = {m: str(ROOT / "sweeps" / "scenes" / f"{m}.yaml") for m in ("peristalsis", "neuromechanical")}
 OUT = ROOT / "results" / "bench"
@@ -223,9 +224,7 @@ def main():
               f"period {k_old} with {abs(3 - spin[k_old - 1]) / 3:.1%} still to come, the drift rule at period "
               f"{k_new} with {abs(3 - spin[k_new - 1]) / 3:.1%}.", ""]
     page = ROOT / "docs" / "settling.md"
-    marker = "<!-- settling-tables:end -->"   # hand-written findings below it are kept
-    old = page.read_text() if page.exists() else ""
-    page.write_text("\n".join(lines) + "\n" + marker + (old.split(marker, 1)[1] if marker in old else "\n"))
+    write_page(page, "\n".join(lines) + "\n", "<!-- settling-tables:end -->")
     print(page)
 
 

@@ -40,8 +40,10 @@ from sweepib import io, stability
 from sweepib.model import Model
 from sweepib.scene import MonitorSpec, apply_overrides, read_scene_dict, scene_from_dict
 from sweepib.stability import Monitor
+from pages import write_page
 
 ROOT = Path(__file__).resolve().parents[1]
+MARKER = "<!-- stability-tables:end -->"   # hand-written findings below it are kept
 SCENES = ROOT / "sweeps" / "scenes"
 HORIZON = 200          # steps per bisection probe (see the horizon study)
 AUTO_FACTOR = 4        # dt: auto is checked over AUTO_FACTOR x HORIZON steps
@@ -738,15 +740,6 @@ def markdown(rows, hz, longs, F, wall, rho, mc=None, meta=None) -> str:
     return "\n".join(L) + "\n"
 
 
-def write_page(md: str, tables: str) -> None:
-    """Write the generated part of the page; the hand-written findings below
-    its end marker are kept."""
-    marker = "<!-- stability-tables:end -->"
-    page = Path(md)
-    old = page.read_text() if page.exists() else ""
-    page.write_text(tables.rstrip("\n") + "\n\n" + marker + (old.split(marker, 1)[1] if marker in old else "\n"))
-
-
 def render(nc: str, md: str) -> None:
     """Rebuild the tables and the fit from a stored map (no simulations)."""
     ds = io.read(nc)
@@ -775,7 +768,7 @@ def render(nc: str, md: str) -> None:
     F = fit(T, float(ds.attrs["rho"]) if "rho" in ds.attrs else load("base").fluid.rho)
     meta = {k[5:]: v for k, v in ds.attrs.items() if k.startswith("meta_")}
     write_page(md, markdown(rows, hz, longs, F, float(ds.attrs["wall_time"]),
-                            float(ds.attrs.get("rho", 1025.0)), mc, meta))
+                            float(ds.attrs.get("rho", 1025.0)), mc, meta).rstrip("\n") + "\n\n", MARKER)
     print(f"rendered {md} from {nc}", file=sys.stderr)
 
 
@@ -824,7 +817,7 @@ def main(argv=None):
     Path(args.nc).parent.mkdir(parents=True, exist_ok=True)
     io.write(ds, args.nc)
     Path(args.md).parent.mkdir(parents=True, exist_ok=True)
-    write_page(args.md, markdown(rows, hz, longs, F, wall, rho, mc))
+    write_page(args.md, markdown(rows, hz, longs, F, wall, rho, mc).rstrip("\n") + "\n\n", MARKER)
     print(f"fit: {F}", file=sys.stderr)
     print(f"wrote {args.nc} and {args.md} in {wall / 60:.1f} min", file=sys.stderr)
 

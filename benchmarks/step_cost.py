@@ -37,6 +37,7 @@ sys.path.insert(0, str(ROOT))
 import sweepib  # noqa: E402
 from sweepib.kernels import fluid as kf  # noqa: E402
 from sweepib.model import Model  # noqa: E402
+from pages import write_page  # noqa: E402
 
 
 def best_time(fn, min_time=0.3, repeats=5):
@@ -406,10 +407,7 @@ def write(rows, cold, warm, skips=()):
               "the same at 64² for neuromechanical and for peristalsis with tracers."]
     (ROOT / "docs").mkdir(exist_ok=True)
     perf = ROOT / "docs" / "performance.md"
-    old = perf.read_text() if perf.exists() else ""
-    marker = "<!-- step-cost:end -->"
-    rest = old.split(marker, 1)[1] if marker in old else ""
-    perf.write_text("\n".join(lines) + "\n" + marker + rest)
+    write_page(perf, "\n".join(lines) + "\n", "<!-- step-cost:end -->")
 
 
 if __name__ == "__main__":

@@ -17,6 +17,10 @@
 # (docs/settling.md); neuromechanical 2.97 U (mean of the last third of 12
 # periods) against 2.81 and 3.13 U on 256 x 160 and 384 x 240, inside its
 # per-beat scatter of +-15 % (docs/coupling.md).
+# Much of the neuromechanical error is the contraction: k_muscle = 4e3
+# contracts the heart 0.78 here but 0.87 at 512^2; with k_muscle set per
+# grid for the SPEC's 0.80 (not adopted), 128^2 is 8-11 % below 256^2-384^2
+# (docs/contraction.md).
 # The flow depends on resolving the 0.2 d gap at peak contraction (1.8 cells
 # here, 7.2 at 512^2). What is within 5 % at Wo = 1: peristalsis from 384^2
 # under either coupling (+3.8 % delta, +2.7 % divergence-free);

@@ -1,0 +1,111 @@
+"""Peak contraction and flow of the neuromechanical scene against k_muscle, grid by grid.
+
+The SPEC fixes the contraction (0.8 of d), not the muscle stiffness: k_muscle
+is calibrated so that the peak contraction is the requested fraction. This
+runs (grid, k_muscle) points at Wo = 1, f = 1 Hz, 2 periods from rest, full
+box, under the divergence-free coupling (the settings of the Wo = 1 ladder of
+docs/coupling.md, whose k_muscle = 4e3 points it adds from
+results/bench/coupling-ladder.nc), and writes docs/contraction.md: the peak
+contraction and u_mean of each point, and on each grid u_mean at the
+requested contraction (linear between the two points around it).
+
+    .venv/bin/python benchmarks/contraction.py [--jobs 1] [--analyse-only]
+
+Jobs under results/bench/contraction-grid/ (resumable), cube
+results/bench/contraction-grid.nc.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from sweepib import io  # noqa: E402
+from sweepib.sweep import gather, run_sweep  # noqa: E402
+from pages import write_page  # noqa: E402
+
+OUT = ROOT / "results" / "bench"
+SCENE = str(ROOT / "sweeps" / "scenes" / "neuromechanical.yaml")
+# k_muscle (N/m^3) by grid, chosen around the contraction 0.80 of each grid
+POINTS = {128: (5e3, 7e3, 1e4), 256: (2.5e3, 3e3), 384: (2.5e3,)}
+LADDER_K = 4e3   # the scene's k_muscle, the value of every point of the coupling ladder
+TARGET = 0.8
+
+
+def sweep() -> dict:
+    ks = sorted({k for v in POINTS.values() for k in v})
+    return {"name": "contraction-grid", "scenes": {"mechanism": {"neuromechanical": SCENE}}, "preset": "none",
+            "set": {"outputs.boundary": False, "fluid.wo": 1.0, "time.periods": 2,
+                    "solver.coupling": "divergence_free"},
+            "grid": {"mechanism.k_muscle": ks},
+            "zip": [{"grid.nx": list(POINTS), "grid.ny": list(POINTS)}],
+            "exclude": [{"nx": [n], "k_muscle": [k for k in ks if k not in POINTS[n]]}
+                        for n in POINTS if set(ks) - set(POINTS[n])]}
+
+
+def points(cube, ladder) -> dict:
+    """{nx: [(k, (contraction per pulse), u_mean, wall s, status)]} of the ok runs, by k."""
+    out = {}
+    for nx in cube.nx.values:
+        for k in cube.k_muscle.values:
+            x = cube.sel(mechanism="neuromechanical", nx=nx, k_muscle=k)
+            if str(x.status.values) == "ok":
+                out.setdefault(int(nx), []).append((float(k), x.contraction_pulse.values[:2],
+                                                    float(x.u_mean), float(x.wall_time)))
+    for nx in ladder.nx.values:
+        x = ladder.sel(mechanism="neuromechanical", nx=nx)
+        if str(x.status.values) == "ok":
+            out.setdefault(int(nx), []).append((LADDER_K, x.contraction_pulse.values[:2],
+                                                float(x.u_mean), float(x.wall_time)))
+    return {n: sorted(v, key=lambda p: p[0]) for n, v in sorted(out.items())}
+
+
+def at_target(pts) -> tuple[float, float]:
+    """(k_muscle, u_mean) at the target contraction, linear in the mean contraction
+    between the two points around it; NaN if no two points bracket it."""
+    c = np.array([np.nanmean(p[1]) for p in pts])
+    for i in range(len(pts) - 1):
+        if (c[i] - TARGET) * (c[i + 1] - TARGET) <= 0 and c[i] != c[i + 1]:
+            w = (TARGET - c[i]) / (c[i + 1] - c[i])
+            return (pts[i][0] + w * (pts[i + 1][0] - pts[i][0]), pts[i][2] + w * (pts[i + 1][2] - pts[i][2]))
+    return np.nan, np.nan
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--jobs", type=int, default=1)
+    ap.add_argument("--analyse-only", action="store_true")
+    args = ap.parse_args()
+    spec = sweep()
+    if not args.analyse_only:
+        run_sweep(spec, results=OUT, n_jobs=args.jobs)
+    cube = io.read(gather(spec, results=OUT))
+    pts = points(cube, io.read(OUT / "coupling-ladder.nc"))
+    lines = ["# Contraction and flow against the muscle stiffness, grid by grid", "",
+             "Command: `.venv/bin/python benchmarks/contraction.py` (jobs under "
+             "`results/bench/contraction-grid/`, cube `results/bench/contraction-grid.nc`; the "
+             f"k_muscle = {LADDER_K:g} points are the neuromechanical runs of the Wo = 1 ladder, "
+             "`results/bench/coupling-ladder.nc`). Neuromechanical, Wo = 1, f = 1 Hz, 2 periods from rest, "
+             "full box, divergence-free coupling, dt auto.", "",
+             "| grid | k_muscle (N/m^3) | peak contraction per pulse | u_mean | wall (s) |", "|---|---|---|---|---|"]
+    for n, v in pts.items():
+        for k, c, u, wall in v:
+            lines.append(f"| {n}² | {k:g} | {', '.join(f'{x:.3f}' for x in c)} | {u:.3f} | {wall:.0f} |")
+    lines += ["", f"At the requested contraction {TARGET:g} (linear in the mean of the two pulses' "
+              "contraction between the points around it):", "",
+              "| grid | k_muscle | u_mean |", "|---|---|---|"]
+    for n, v in pts.items():
+        k, u = at_target(v)
+        lines.append(f"| {n}² | {'–' if np.isnan(k) else f'{k:.0f}'} | {'–' if np.isnan(u) else f'{u:.3f}'} |")
+    page = ROOT / "docs" / "contraction.md"
+    write_page(page, "\n".join(lines) + "\n\n", "<!-- contraction-tables:end -->")
+    print(page)
+
+
+if __name__ == "__main__":
+    main()

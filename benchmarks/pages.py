@@ -1,0 +1,10 @@
+"""The benchmarks' pages: generated tables above an end marker, hand-written findings below it."""
+from pathlib import Path
+
+
+def write_page(page: Path, tables: str, marker: str) -> None:
+    """Write ``tables`` then ``marker`` to ``page``, keeping whatever the page
+    already had below its marker (a new page ends with the marker)."""
+    page = Path(page)
+    old = page.read_text() if page.exists() else ""
+    page.write_text(tables + marker + (old.split(marker, 1)[1] if marker in old else "\n"))
