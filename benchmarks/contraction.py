@@ -11,8 +11,9 @@ requested contraction (linear between the two points around it).
 
     .venv/bin/python benchmarks/contraction.py [--jobs 1] [--analyse-only]
 
-Jobs under results/bench/contraction-grid/ (resumable), cube
-results/bench/contraction-grid.nc.
+Also Wo = 0.3 and 16 on the `standard` grid and twice as fine, at both
+k_muscle choices. Jobs under results/bench/contraction-grid/ and
+contraction-wo/ (resumable), cubes results/bench/contraction-*.nc.
 """
 from __future__ import annotations
 
@@ -48,6 +49,25 @@ def sweep() -> dict:
                         for n in POINTS if set(ks) - set(POINTS[n])]}
 
 
+# k_muscle for a peak contraction of 0.80 at Wo = 1 (the table this script writes, rounded) on the
+# cropped boxes of the presets (same h as the full box of the same nx), against the scene's 4e3
+AT_TARGET = {128: 5.8e3, 256: 3.3e3}
+WO_EXTREMES = (0.3, 16.0)
+
+
+def sweep_wo() -> dict:
+    """Wo = 0.3 and 16 on the `standard` grid (128 x 80) and twice as fine, at the scene's k_muscle
+    and at each grid's k_muscle for 0.80: does the per-grid calibration carry to other Wo?"""
+    ks = sorted({LADDER_K, *AT_TARGET.values()})
+    return {"name": "contraction-wo", "scenes": {"mechanism": {"neuromechanical": SCENE}}, "preset": "none",
+            "set": {"outputs.boundary": False, "time.periods": 4, "grid.ly": 3.125e-4,
+                    "solver.coupling": "divergence_free"},
+            "grid": {"fluid.wo": list(WO_EXTREMES), "mechanism.k_muscle": ks},
+            "zip": [{"grid.nx": list(AT_TARGET), "grid.ny": [n * 5 // 8 for n in AT_TARGET]}],
+            "exclude": [{"nx": [n], "k_muscle": [k for k in ks if k not in (LADDER_K, AT_TARGET[n])]}
+                        for n in AT_TARGET]}
+
+
 def points(cube, ladder) -> dict:
     """{nx: [(k, (contraction per pulse), u_mean, wall s, status)]} of the ok runs, by k."""
     out = {}
@@ -81,14 +101,16 @@ def main():
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--analyse-only", action="store_true")
     args = ap.parse_args()
-    spec = sweep()
+    spec, spec_wo = sweep(), sweep_wo()
     if not args.analyse_only:
         run_sweep(spec, results=OUT, n_jobs=args.jobs)
+        run_sweep(spec_wo, results=OUT, n_jobs=args.jobs)
     cube = io.read(gather(spec, results=OUT))
+    wo = io.read(gather(spec_wo, results=OUT))
     pts = points(cube, io.read(OUT / "coupling-ladder.nc"))
     lines = ["# Contraction and flow against the muscle stiffness, grid by grid", "",
              "Command: `.venv/bin/python benchmarks/contraction.py` (jobs under "
-             "`results/bench/contraction-grid/`, cube `results/bench/contraction-grid.nc`; the "
+             "`results/bench/contraction-grid/` and `contraction-wo/`, cubes `results/bench/contraction-*.nc`; the "
              f"k_muscle = {LADDER_K:g} points are the neuromechanical runs of the Wo = 1 ladder, "
              "`results/bench/coupling-ladder.nc`). Neuromechanical, Wo = 1, f = 1 Hz, 2 periods from rest, "
              "full box, divergence-free coupling, dt auto.", "",
@@ -102,6 +124,22 @@ def main():
     for n, v in pts.items():
         k, u = at_target(v)
         lines.append(f"| {n}² | {'–' if np.isnan(k) else f'{k:.0f}'} | {'–' if np.isnan(u) else f'{u:.3f}'} |")
+    lines += ["", f"Womersley extremes, {spec_wo['set']['time.periods']} periods, cropped box (as the presets): "
+              f"the scene's k_muscle and each grid's k_muscle for {TARGET:g} at Wo = 1; the last column is "
+              "u_mean against the 256 x 160 run of the same kind.", "",
+              "| Wo | k_muscle | grid | peak contraction per pulse | u_mean | against 256 x 160 |",
+              "|---|---|---|---|---|---|"]
+    for w in wo.wo.values:
+        for kind in ("scene", "per grid"):
+            ks = {n: LADDER_K if kind == "scene" else AT_TARGET[n] for n in AT_TARGET}
+            fine = wo.sel(mechanism="neuromechanical", wo=w, nx=max(ks), k_muscle=ks[max(ks)])
+            for n, k in ks.items():
+                x = wo.sel(mechanism="neuromechanical", wo=w, nx=n, k_muscle=k)
+                ok = str(x.status.values) == "ok"
+                c = ", ".join(f"{v:.3f}" for v in x.contraction_pulse.values if np.isfinite(v)) if ok else str(x.status.values)
+                rel = float(x.u_mean) / float(fine.u_mean) - 1 if ok and str(fine.status.values) == "ok" else np.nan
+                lines.append(f"| {w:g} | {k:g} ({kind}) | {n} x {int(x.ny)} | {c} | "
+                             f"{float(x.u_mean):.3f} | {'–' if n == max(ks) or np.isnan(rel) else f'{rel:+.1%}'} |")
     page = ROOT / "docs" / "contraction.md"
     write_page(page, "\n".join(lines) + "\n\n", "<!-- contraction-tables:end -->")
     print(page)
