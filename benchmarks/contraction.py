@@ -69,7 +69,7 @@ def sweep_wo() -> dict:
 
 
 def points(cube, ladder) -> dict:
-    """{nx: [(k, (contraction per pulse), u_mean, wall s, status)]} of the ok runs, by k."""
+    """{nx: [(k, contraction of the first two pulses, u_mean, wall s)]} of the ok runs, by k."""
     out = {}
     for nx in cube.nx.values:
         for k in cube.k_muscle.values:
