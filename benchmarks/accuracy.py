@@ -30,7 +30,7 @@ sys.path.insert(0, str(ROOT))
 
 from sweepib import io  # noqa: E402
 from sweepib.sweep import run_sweep  # noqa: E402
-from pages import write_page  # noqa: E402
+from pages import fmt as _fmt, write_page  # noqa: E402
 
 SCENES = {m: str(ROOT / "sweeps" / "scenes" / f"{m}.yaml") for m in ("peristalsis", "impedance", "neuromechanical")}
 OUT = ROOT / "results" / "bench" / "accuracy"
@@ -235,10 +235,6 @@ FIT_NOTE = ("Richardson extrapolation is used only where the three finest grids 
 def _fit(r):
     return (f"{'yes' if r['applies'] else 'no'} | {_fmt(r['order'], '{:.2f}')} | "
             f"{_fmt(r['richardson'], '{:.4f}')} | {_fmt(r['ref_err_est'])}")
-
-
-def _fmt(x, f="{:.3g}"):
-    return "–" if x is None or (isinstance(x, float) and not np.isfinite(x)) else f.format(x)
 
 
 def report(cubes, args):

@@ -28,7 +28,7 @@ sys.path.insert(0, str(ROOT))
 
 from sweepib import io  # noqa: E402
 from sweepib.sweep import gather, run_sweep  # noqa: E402
-from pages import write_page  # noqa: E402
+from pages import fmt, write_page  # noqa: E402
 
 OUT = ROOT / "results" / "bench"
 SCENE = str(ROOT / "sweeps" / "scenes" / "neuromechanical.yaml")
@@ -38,6 +38,12 @@ LADDER_K = 4e3   # the scene's k_muscle, the value of every point of the couplin
 TARGET = 0.8
 
 
+def only(ks, by_grid) -> list[dict]:
+    """Exclude rules keeping, on each grid nx, only the k_muscle values ``by_grid[nx]`` of ``ks``."""
+    return [{"nx": [n], "k_muscle": [k for k in ks if k not in keep]} for n, keep in by_grid.items()
+            if set(ks) - set(keep)]
+
+
 def sweep() -> dict:
     ks = sorted({k for v in POINTS.values() for k in v})
     return {"name": "contraction-grid", "scenes": {"mechanism": {"neuromechanical": SCENE}}, "preset": "none",
@@ -45,8 +51,7 @@ def sweep() -> dict:
                     "solver.coupling": "divergence_free"},
             "grid": {"mechanism.k_muscle": ks},
             "zip": [{"grid.nx": list(POINTS), "grid.ny": list(POINTS)}],
-            "exclude": [{"nx": [n], "k_muscle": [k for k in ks if k not in POINTS[n]]}
-                        for n in POINTS if set(ks) - set(POINTS[n])]}
+            "exclude": only(ks, POINTS)}
 
 
 # k_muscle for a peak contraction of 0.80 at Wo = 1 (the table this script writes, rounded) on the
@@ -64,8 +69,7 @@ def sweep_wo() -> dict:
                     "solver.coupling": "divergence_free"},
             "grid": {"fluid.wo": list(WO_EXTREMES), "mechanism.k_muscle": ks},
             "zip": [{"grid.nx": list(AT_TARGET), "grid.ny": [n * 5 // 8 for n in AT_TARGET]}],
-            "exclude": [{"nx": [n], "k_muscle": [k for k in ks if k not in (LADDER_K, AT_TARGET[n])]}
-                        for n in AT_TARGET]}
+            "exclude": only(ks, {n: (LADDER_K, k) for n, k in AT_TARGET.items()})}
 
 
 def points(cube, ladder) -> dict:
@@ -123,7 +127,7 @@ def main():
               "| grid | k_muscle | u_mean |", "|---|---|---|"]
     for n, v in pts.items():
         k, u = at_target(v)
-        lines.append(f"| {n}² | {'–' if np.isnan(k) else f'{k:.0f}'} | {'–' if np.isnan(u) else f'{u:.3f}'} |")
+        lines.append(f"| {n}² | {fmt(k, '{:.0f}')} | {fmt(u, '{:.3f}')} |")
     lines += ["", f"Womersley extremes, {spec_wo['set']['time.periods']} periods, cropped box (as the presets): "
               f"the scene's k_muscle and each grid's k_muscle for {TARGET:g} at Wo = 1; the last column is "
               "u_mean against the 256 x 160 run of the same kind.", "",
@@ -139,7 +143,7 @@ def main():
                 c = ", ".join(f"{v:.3f}" for v in x.contraction_pulse.values if np.isfinite(v)) if ok else str(x.status.values)
                 rel = float(x.u_mean) / float(fine.u_mean) - 1 if ok and str(fine.status.values) == "ok" else np.nan
                 lines.append(f"| {w:g} | {k:g} ({kind}) | {n} x {int(x.ny)} | {c} | "
-                             f"{float(x.u_mean):.3f} | {'–' if n == max(ks) or np.isnan(rel) else f'{rel:+.1%}'} |")
+                             f"{float(x.u_mean):.3f} | {'–' if n == max(ks) else fmt(rel, '{:+.1%}')} |")
     page = ROOT / "docs" / "contraction.md"
     write_page(page, "\n".join(lines) + "\n\n", "<!-- contraction-tables:end -->")
     print(page)

@@ -1,4 +1,5 @@
 """The benchmarks' pages: generated tables above an end marker, hand-written findings below it."""
+import math
 from pathlib import Path
 
 
@@ -8,3 +9,8 @@ def write_page(page: Path, tables: str, marker: str) -> None:
     page = Path(page)
     old = page.read_text() if page.exists() else ""
     page.write_text(tables + marker + (old.split(marker, 1)[1] if marker in old else "\n"))
+
+
+def fmt(x, f="{:.3g}") -> str:
+    """A table cell: ``x`` formatted, or "–" where there is no number (None, NaN)."""
+    return "–" if x is None or (isinstance(x, float) and not math.isfinite(x)) else f.format(x)
