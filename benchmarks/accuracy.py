@@ -30,7 +30,7 @@ sys.path.insert(0, str(ROOT))
 
 from sweepib import io  # noqa: E402
 from sweepib.sweep import run_sweep  # noqa: E402
-from pages import fmt as _fmt, write_page  # noqa: E402
+from pages import fmt, write_page  # noqa: E402
 
 SCENES = {m: str(ROOT / "sweeps" / "scenes" / f"{m}.yaml") for m in ("peristalsis", "impedance", "neuromechanical")}
 OUT = ROOT / "results" / "bench" / "accuracy"
@@ -233,8 +233,8 @@ FIT_NOTE = ("Richardson extrapolation is used only where the three finest grids 
 
 
 def _fit(r):
-    return (f"{'yes' if r['applies'] else 'no'} | {_fmt(r['order'], '{:.2f}')} | "
-            f"{_fmt(r['richardson'], '{:.4f}')} | {_fmt(r['ref_err_est'])}")
+    return (f"{'yes' if r['applies'] else 'no'} | {fmt(r['order'], '{:.2f}')} | "
+            f"{fmt(r['richardson'], '{:.4f}')} | {fmt(r['ref_err_est'])}")
 
 
 def report(cubes, args):
@@ -258,9 +258,9 @@ def report(cubes, args):
         for r in (r for r in rows if r["nx"] > 0):
             limit = rich.get(r["mechanism"], np.nan)
             lines.append(f"| {r['mechanism']} | {r['nx']}² | {3.5e-5 / (5e-4 / r['nx']):.1f} | {r['steps']} | "
-                         f"{r['wall']:.0f} | {_fmt(r['u_mean'], '{:.4f}')} | {_fmt(r['err_mean'])} | "
-                         f"{_fmt(r['err_abs'], '{:.4f}')} | {_fmt(abs(r['u_mean'] - limit) / abs(limit))} | "
-                         f"{_fmt(r['err_series'])} | {r['status']} |")
+                         f"{r['wall']:.0f} | {fmt(r['u_mean'], '{:.4f}')} | {fmt(r['err_mean'])} | "
+                         f"{fmt(r['err_abs'], '{:.4f}')} | {fmt(abs(r['u_mean'] - limit) / abs(limit))} | "
+                         f"{fmt(r['err_series'])} | {r['status']} |")
         lines += ["", FIT_HEAD.replace("| Wo ", ""), "|---|---|---|---|---|"]
         for r in rows:
             if r["nx"] < 0:
@@ -280,8 +280,8 @@ def report(cubes, args):
         for wo in c.wo.values:
             for r in analyse_grid(c.sel(wo=wo), args.periods, "wo"):
                 if r["nx"] > 0:
-                    lines.append(f"| {r['mechanism']} | {wo:g} | {r['nx']}² | {_fmt(r['wall'], '{:.0f}')} | "
-                                 f"{_fmt(r['u_mean'], '{:.4f}')} | {_fmt(r['err_mean'])} | {_fmt(r['err_series'])} | "
+                    lines.append(f"| {r['mechanism']} | {wo:g} | {r['nx']}² | {fmt(r['wall'], '{:.0f}')} | "
+                                 f"{fmt(r['u_mean'], '{:.4f}')} | {fmt(r['err_mean'])} | {fmt(r['err_series'])} | "
                                  f"{r['status']} |")
                 else:
                     fits.append(f"| {r['mechanism']} | {wo:g} | {_fit(r)} |")
@@ -299,9 +299,9 @@ def report(cubes, args):
                 for ds_ in c.dt_safety.values:
                     x = c.sel(mechanism=mech, scheme=sch, dt_safety=ds_)
                     u = float(x.u_mean)
-                    lines.append(f"| {mech} | {sch} | {ds_:g} | {_fmt(float(x.dt))} | "
-                                 f"{float(x.wall_time):.0f} | {u:.4f} | {_fmt(abs(u - float(ref.u_mean)) / abs(float(ref.u_mean)))} | "
-                                 f"{_fmt(rel_l2(x.u_section.values[sel], ref.u_section.values[sel]))} | {x.status.values} |")
+                    lines.append(f"| {mech} | {sch} | {ds_:g} | {fmt(float(x.dt))} | "
+                                 f"{float(x.wall_time):.0f} | {u:.4f} | {fmt(abs(u - float(ref.u_mean)) / abs(float(ref.u_mean)))} | "
+                                 f"{fmt(rel_l2(x.u_section.values[sel], ref.u_section.values[sel]))} | {x.status.values} |")
         lines.append("")
     page = ROOT / "docs" / "accuracy.md"
     if not {"grid", "dt", "wo"} <= set(cubes):   # a partial analysis must not drop the other tables

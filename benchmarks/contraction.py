@@ -11,9 +11,10 @@ requested contraction (linear between the two points around it).
 
     .venv/bin/python benchmarks/contraction.py [--jobs 1] [--analyse-only]
 
-Also Wo = 0.3 and 16 on the `standard` grid and twice as fine, at both
-k_muscle choices. Jobs under results/bench/contraction-grid/ and
-contraction-wo/ (resumable), cubes results/bench/contraction-*.nc.
+Also one point at 512^2 (one period), and Wo = 0.3 and 16 on
+the `standard` grid and twice as fine, at both k_muscle choices. Jobs under
+results/bench/contraction-grid/, contraction-fine/ and contraction-wo/
+(resumable), cubes results/bench/contraction-*.nc.
 """
 from __future__ import annotations
 
@@ -54,6 +55,19 @@ def sweep() -> dict:
             "exclude": only(ks, POINTS)}
 
 
+# 512^2 at one k_muscle, one period (one pulse: at the ladder's k_muscle its first pulse contracts
+# within 0.005 of the second): with the ladder's 4e3 point it brackets 0.80
+FINE = {512: 2.0e3}
+
+
+def sweep_fine() -> dict:
+    return {"name": "contraction-fine", "scenes": {"mechanism": {"neuromechanical": SCENE}}, "preset": "none",
+            "set": {"outputs.boundary": False, "fluid.wo": 1.0, "time.periods": 1,
+                    "solver.coupling": "divergence_free"},
+            "grid": {"mechanism.k_muscle": sorted(set(FINE.values()))},
+            "zip": [{"grid.nx": list(FINE), "grid.ny": list(FINE)}]}
+
+
 # k_muscle for a peak contraction of 0.80 at Wo = 1 (the table this script writes, rounded) on the
 # cropped boxes of the presets (same h as the full box of the same nx), against the scene's 4e3
 AT_TARGET = {128: 5.8e3, 256: 3.3e3}
@@ -72,32 +86,54 @@ def sweep_wo() -> dict:
             "exclude": only(ks, {n: (LADDER_K, k) for n, k in AT_TARGET.items()})}
 
 
-def points(cube, ladder) -> dict:
-    """{nx: [(k, contraction of the first two pulses, u_mean, wall s)]} of the ok runs, by k."""
+def points(cubes, ladder) -> dict:
+    """{nx: [(k, contraction per pulse (first two), u_mean, wall s, periods)]} of the ok runs of
+    ``cubes`` ((cube over nx and k_muscle, its periods) pairs) and of the ladder's k_muscle = 4e3
+    runs (2 periods), by k."""
     out = {}
-    for nx in cube.nx.values:
-        for k in cube.k_muscle.values:
-            x = cube.sel(mechanism="neuromechanical", nx=nx, k_muscle=k)
-            if str(x.status.values) == "ok":
-                out.setdefault(int(nx), []).append((float(k), x.contraction_pulse.values[:2],
-                                                    float(x.u_mean), float(x.wall_time)))
+    for cube, periods in cubes:
+        for nx in cube.nx.values:
+            for k in cube.k_muscle.values:
+                x = cube.sel(mechanism="neuromechanical", nx=nx, k_muscle=k)
+                if str(x.status.values) == "ok":
+                    out.setdefault(int(nx), []).append((float(k), x.contraction_pulse.values[:2],
+                                                        float(x.u_mean), float(x.wall_time), periods))
     for nx in ladder.nx.values:
         x = ladder.sel(mechanism="neuromechanical", nx=nx)
         if str(x.status.values) == "ok":
             out.setdefault(int(nx), []).append((LADDER_K, x.contraction_pulse.values[:2],
-                                                float(x.u_mean), float(x.wall_time)))
+                                                float(x.u_mean), float(x.wall_time), 2.0))
     return {n: sorted(v, key=lambda p: p[0]) for n, v in sorted(out.items())}
 
 
 def at_target(pts) -> tuple[float, float]:
     """(k_muscle, u_mean) at the target contraction, linear in the mean contraction
-    between the two points around it; NaN if no two points bracket it."""
+    between the two points around it; NaN if no two points bracket it (u_mean: NaN also
+    if the two ran for different numbers of periods)."""
     c = np.array([np.nanmean(p[1]) for p in pts])
     for i in range(len(pts) - 1):
         if (c[i] - TARGET) * (c[i + 1] - TARGET) <= 0 and c[i] != c[i + 1]:
             w = (TARGET - c[i]) / (c[i + 1] - c[i])
-            return (pts[i][0] + w * (pts[i + 1][0] - pts[i][0]), pts[i][2] + w * (pts[i + 1][2] - pts[i][2]))
+            u = pts[i][2] + w * (pts[i + 1][2] - pts[i][2]) if pts[i][4] == pts[i + 1][4] else np.nan
+            return pts[i][0] + w * (pts[i + 1][0] - pts[i][0]), u
     return np.nan, np.nan
+
+
+def k_law(nx, k) -> tuple[float, float, float]:
+    """(k_inf, a, p) of k = k_inf + a (nx / 256)^-p, least squares in k over a fine scan of p
+    (linear in k_inf and a for each p); NaNs with fewer than 4 points (one more than the law's
+    parameters, so that its residuals mean something)."""
+    nx, k = np.asarray(nx, float), np.asarray(k, float)
+    if len(k) < 4:
+        return np.nan, np.nan, np.nan
+    best = (np.inf, np.nan, np.nan, np.nan)
+    for p in np.linspace(0.25, 4.0, 1501):
+        A = np.column_stack([np.ones_like(nx), (nx / 256) ** -p])
+        coef, *_ = np.linalg.lstsq(A, k, rcond=None)
+        res = float(np.sum((A @ coef - k) ** 2))
+        if res < best[0]:
+            best = (res, float(coef[0]), float(coef[1]), float(p))
+    return best[1:]
 
 
 def main():
@@ -105,29 +141,38 @@ def main():
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--analyse-only", action="store_true")
     args = ap.parse_args()
-    spec, spec_wo = sweep(), sweep_wo()
+    spec, spec_wo, spec_fine = sweep(), sweep_wo(), sweep_fine()
     if not args.analyse_only:
         run_sweep(spec, results=OUT, n_jobs=args.jobs)
         run_sweep(spec_wo, results=OUT, n_jobs=args.jobs)
-    cube = io.read(gather(spec, results=OUT))
+        run_sweep(spec_fine, results=OUT, n_jobs=args.jobs)
     wo = io.read(gather(spec_wo, results=OUT))
-    pts = points(cube, io.read(OUT / "coupling-ladder.nc"))
+    pts = points([(io.read(gather(s, results=OUT)), s["set"]["time.periods"]) for s in (spec, spec_fine)],
+                 io.read(OUT / "coupling-ladder.nc"))
     lines = ["# Contraction and flow against the muscle stiffness, grid by grid", "",
              "Command: `.venv/bin/python benchmarks/contraction.py` (jobs under "
-             "`results/bench/contraction-grid/` and `contraction-wo/`, cubes `results/bench/contraction-*.nc`; the "
+             "`results/bench/contraction-grid/`, `contraction-fine/` and `contraction-wo/`, cubes `results/bench/contraction-*.nc`; the "
              f"k_muscle = {LADDER_K:g} points are the neuromechanical runs of the Wo = 1 ladder, "
-             "`results/bench/coupling-ladder.nc`). Neuromechanical, Wo = 1, f = 1 Hz, 2 periods from rest, "
-             "full box, divergence-free coupling, dt auto.", "",
-             "| grid | k_muscle (N/m^3) | peak contraction per pulse | u_mean | wall (s) |", "|---|---|---|---|---|"]
+             "`results/bench/coupling-ladder.nc`). Neuromechanical, Wo = 1, f = 1 Hz, from rest, "
+             "full box, divergence-free coupling, dt auto, one thread per run.", "",
+             "| grid | k_muscle (N/m^3) | periods | peak contraction per pulse | u_mean | wall (s) |",
+             "|---|---|---|---|---|---|"]
     for n, v in pts.items():
-        for k, c, u, wall in v:
-            lines.append(f"| {n}² | {k:g} | {', '.join(f'{x:.3f}' for x in c)} | {u:.3f} | {wall:.0f} |")
-    lines += ["", f"At the requested contraction {TARGET:g} (linear in the mean of the two pulses' "
-              "contraction between the points around it):", "",
-              "| grid | k_muscle | u_mean |", "|---|---|---|"]
-    for n, v in pts.items():
-        k, u = at_target(v)
-        lines.append(f"| {n}² | {fmt(k, '{:.0f}')} | {fmt(u, '{:.3f}')} |")
+        for k, c, u, wall, periods in v:
+            lines.append(f"| {n}² | {k:g} | {periods:g} | {', '.join(f'{x:.3f}' for x in c if np.isfinite(x))} "
+                         f"| {u:.3f} | {wall:.0f} |")
+    lines += ["", f"At the requested contraction {TARGET:g} (linear in the mean of the pulses' "
+              "contraction between the points around it; u_mean only between runs of the same length):", "",
+              "| grid | k_muscle | u_mean | fitted law |", "|---|---|---|---|"]
+    at = {n: at_target(v) for n, v in pts.items()}
+    fit = [(n, k) for n, (k, _) in at.items() if np.isfinite(k)]
+    k_inf, amp, p = k_law(*zip(*fit)) if fit else (np.nan,) * 3
+    for n, (k, u) in at.items():
+        lines.append(f"| {n}² | {fmt(k, '{:.0f}')} | {fmt(u, '{:.3f}')} | "
+                     f"{fmt(k_inf + amp * (n / 256) ** -p, '{:.0f}')} |")
+    if np.isfinite(p):
+        lines += ["", f"Fitted law (least squares over the grids with a k_muscle above): k_muscle = "
+                  f"{k_inf:.0f} + {amp:.0f} (nx / 256)^-{p:.2f} N/m^3 for the full 5e-4 m box (h = 5e-4 m / nx)."]
     lines += ["", f"Womersley extremes, {spec_wo['set']['time.periods']} periods, cropped box (as the presets): "
               f"the scene's k_muscle and each grid's k_muscle for {TARGET:g} at Wo = 1; the last column is "
               "u_mean against the 256 x 160 run of the same kind.", "",
