@@ -24,7 +24,7 @@ function and spreads the adjoint. This measures, in one process each:
 Writes docs/coupling.md (hand-written findings below its marker are kept)
 and results/bench/coupling*.nc.
 
-    .venv/bin/python benchmarks/coupling.py [--jobs 2] [--periods 12] [--grids 128 256 384 512]
+    .venv/bin/python benchmarks/coupling.py [--jobs 2] [--periods 12] [--grids 128 256 384 512 600]
                                             [--grids-wo03 128 256 384 512]
                                             [--no-cost] [--retry-failed] [--analyse-only]
 """
@@ -295,7 +295,7 @@ def ladder_table(cube, delta, refs: dict) -> list[str]:
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--periods", type=float, default=12, help="periods of the settling runs")
-    ap.add_argument("--grids", nargs="+", type=int, default=[128, 256, 384, 512],
+    ap.add_argument("--grids", nargs="+", type=int, default=[128, 256, 384, 512, 600],
                     help="Wo = 1 ladder (peristalsis only up to 384)")
     ap.add_argument("--grids-wo03", nargs="+", type=int, default=[128, 256, 384, 512],
                     help="Wo = 0.3 ladder (neuromechanical)")

@@ -9,8 +9,9 @@
 # 8 periods take about 2.7 h and 6-7 h per run. Neuromechanical: 85 min under
 # the delta coupling; under the divergence-free one its step costs 1.4-1.6x
 # as much and it takes 1.8x the steps: the 600^2 run of docs/coupling.md
-# (598 000 steps per 2 periods) goes at 44 steps/s on one core, 3.7 h per
-# 2 periods and about 15 h per 8.
+# (598 000 steps per 2 periods) went at 43 steps/s on one core with the
+# other core idle (34 beside another run), 3.9 h per 2 periods and about
+# 15.5 h per 8.
 grid.nx: 600
 grid.ny: 600
 structure.ds_factor: 0.5

@@ -2,7 +2,7 @@
 # the tube, 2 periods; ~10-30 s per run on one core).
 # Measured u_mean error at Wo = 1 (grid ladder, docs/accuracy.md): peristalsis
 # -39 % against the 600^2 reference; neuromechanical -85 % against the grid
-# limit of 1.20-1.22 U (0.186 U under the divergence-free coupling its scene
+# limit of 1.20-1.23 U (0.186 U under the divergence-free coupling its scene
 # uses, in the sample report's 64 x 40 run; the delta coupling's 64^2 point
 # was -95 %; the pericardial gap is 3 cells); impedance |du| = 0.0008 U (its
 # net flow is zero within ~0.005 U at every grid).

@@ -7,7 +7,7 @@
 # This does NOT meet a 5 % u_mean budget. Measured u_mean error at Wo = 1
 # (grid ladders, docs/accuracy.md and docs/coupling.md): peristalsis +34 %
 # against the 600^2 reference; neuromechanical -43 to -44 % against the grid limit
-# of 1.20-1.22 U that the ladders of both couplings extrapolate to (the
+# of 1.20-1.23 U that the ladders of both couplings extrapolate to (the
 # delta coupling gave -56 %); impedance |du| = 0.0005 U (its net flow is
 # zero within ~0.005 U at every grid).
 # At Wo = 0.3: peristalsis +37 % against 600^2; neuromechanical -49 % against
@@ -24,10 +24,10 @@
 # The flow depends on resolving the 0.2 d gap at peak contraction (1.8 cells
 # here, 7.2 at 512^2). What is within 5 % at Wo = 1: peristalsis from 384^2
 # under either coupling (+3.8 % delta, +2.7 % divergence-free);
-# neuromechanical at 512^2 under the divergence-free coupling (2-3 % below
+# neuromechanical at 512^2 under the divergence-free coupling (2-4.5 % below
 # the grid limit; 93 min per 2-period run on one core), while the delta
-# coupling's 512^2 and 600^2 runs are 9-11 % and 6-8 % low. 256^2 gives
-# peristalsis +21 %, neuromechanical -15 to -17 % (divergence-free) at about 10x
+# coupling's 512^2 and 600^2 runs are 9-12 % and 6-9 % low. 256^2 gives
+# peristalsis +21 %, neuromechanical -15 to -18 % (divergence-free) at about 10x
 # the cost of this preset. At the extremes no setting is shown within 5 %
 # for neuromechanical: at Wo = 0.3 it still rises at 512^2 (divergence-free)
 # and 600^2 (delta), at Wo = 16 it scatters per beat. Peristalsis at
