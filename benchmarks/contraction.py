@@ -45,27 +45,24 @@ def only(ks, by_grid) -> list[dict]:
             if set(ks) - set(keep)]
 
 
-def sweep() -> dict:
-    ks = sorted({k for v in POINTS.values() for k in v})
-    return {"name": "contraction-grid", "scenes": {"mechanism": {"neuromechanical": SCENE}}, "preset": "none",
-            "set": {"outputs.boundary": False, "fluid.wo": 1.0, "time.periods": 2,
+def sweep(name="contraction-grid", points=POINTS, periods=2) -> dict:
+    """The (grid, k_muscle) points ``points`` at Wo = 1, ``periods`` periods from rest."""
+    ks = sorted({k for v in points.values() for k in v})
+    return {"name": name, "scenes": {"mechanism": {"neuromechanical": SCENE}}, "preset": "none",
+            "set": {"outputs.boundary": False, "fluid.wo": 1.0, "time.periods": periods,
                     "solver.coupling": "divergence_free"},
             "grid": {"mechanism.k_muscle": ks},
-            "zip": [{"grid.nx": list(POINTS), "grid.ny": list(POINTS)}],
-            "exclude": only(ks, POINTS)}
+            "zip": [{"grid.nx": list(points), "grid.ny": list(points)}],
+            "exclude": only(ks, points)}
 
 
 # 512^2 at one k_muscle, one period (one pulse: at the ladder's k_muscle its first pulse contracts
 # within 0.005 of the second): with the ladder's 4e3 point it brackets 0.80
-FINE = {512: 2.0e3}
+FINE = {512: (2.0e3,)}
 
 
 def sweep_fine() -> dict:
-    return {"name": "contraction-fine", "scenes": {"mechanism": {"neuromechanical": SCENE}}, "preset": "none",
-            "set": {"outputs.boundary": False, "fluid.wo": 1.0, "time.periods": 1,
-                    "solver.coupling": "divergence_free"},
-            "grid": {"mechanism.k_muscle": sorted(set(FINE.values()))},
-            "zip": [{"grid.nx": list(FINE), "grid.ny": list(FINE)}]}
+    return sweep("contraction-fine", FINE, periods=1)
 
 
 # k_muscle for a peak contraction of 0.80 at Wo = 1 (the table this script writes, rounded) on the
