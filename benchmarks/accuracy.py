@@ -32,7 +32,7 @@ from sweepib import io  # noqa: E402
 from sweepib.sweep import run_sweep  # noqa: E402
 from pages import fmt, write_page  # noqa: E402
 
-SCENES = {m: str(ROOT / "sweeps" / "scenes" / f"{m}.yaml") for m in ("peristalsis", "impedance", "neuromechanical")}
+SCENES = {m: str(ROOT / "benchmarks" / "scenes" / f"{m}.yaml") for m in ("peristalsis", "impedance", "neuromechanical")}
 OUT = ROOT / "results" / "bench" / "accuracy"
 
 
@@ -218,7 +218,8 @@ def keep_reference(cube, args):
     cmd = f".venv/bin/python benchmarks/accuracy.py --parts {' '.join(FINE)} grid --ref {args.ref} --periods {args.periods:g}"
     (dest / "README.md").write_text(
         "# Reference runs\n\nThe finest runs of the grid ladder (docs/accuracy.md), Wo = 1, f = 1 Hz, "
-        "every other setting from sweeps/scenes/<mechanism>.yaml. Made by\n\n"
+        "every other setting from benchmarks/scenes/<mechanism>.yaml (the scenes of sweeps/scenes/, with the "
+        "neuromechanical k_muscle fixed at 4e3). Made by\n\n"
         f"    {cmd}\n\n(the runs are its jobs under results/bench/accuracy/<part>/jobs/, copied here; parts "
         "`fine` and `fine-impedance` rerun, at the step the current law takes, the points whose run diverged under the old beam law).\n\n"
         + "\n".join(kept) + "\n\nOpen one with `sweepib.io.read(path)`; `sweepib.io.scene_from_dataset(ds)` "

@@ -27,7 +27,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from sweepib import io  # noqa: E402
+from sweepib import io, load_scene  # noqa: E402
+from sweepib.mechanisms.neuromechanical import k_muscle_auto  # noqa: E402
 from sweepib.sweep import gather, run_sweep  # noqa: E402
 from pages import fmt, write_page  # noqa: E402
 
@@ -63,6 +64,19 @@ FINE = {512: (2.0e3,)}
 
 def sweep_fine() -> dict:
     return sweep("contraction-fine", FINE, periods=1)
+
+
+# the scene's own k_muscle ('auto': the law this script fits, sweepib.mechanisms.neuromechanical) on
+# every grid, 2 periods: the ladder at the requested contraction. On 2 cores the 600^2 job (about
+# 4 h) starts at once and the others (about 2 h in all, cheapest first) run beside it.
+LAW_GRIDS = (600, 128, 256, 384, 512)
+
+
+def sweep_law() -> dict:
+    return {"name": "contraction-law", "scenes": {"mechanism": {"neuromechanical": SCENE}}, "preset": "none",
+            "set": {"outputs.boundary": False, "fluid.wo": 1.0, "time.periods": 2,
+                    "solver.coupling": "divergence_free", "mechanism.k_muscle": "auto"},
+            "zip": [{"grid.nx": list(LAW_GRIDS), "grid.ny": list(LAW_GRIDS)}]}
 
 
 # k_muscle for a peak contraction of 0.80 at Wo = 1 (the table this script writes, rounded) on the
@@ -133,17 +147,38 @@ def k_law(nx, k) -> tuple[float, float, float]:
     return best[1:]
 
 
+def law_table(cube) -> list[str]:
+    """The `auto` ladder: each grid's k_muscle from the law, its contraction and u_mean (against the
+    finest grid that finished)."""
+    lx = load_scene(SCENE).grid.lx   # the sweep's full box
+    runs = {int(n): cube.sel(mechanism="neuromechanical", nx=n) for n in sorted(cube.nx.values)}
+    done = [n for n, x in runs.items() if str(x.status.values) == "ok"]
+    lines = ["", "The scene's own k_muscle, `auto` (the law above, to 3 figures, as sweepib applies it), "
+             "2 periods: the Wo = 1 ladder at the requested contraction (sweep `contraction-law`).", "",
+             "| grid | k_muscle | peak contraction per pulse | u_mean | against the finest | wall (s) |",
+             "|---|---|---|---|---|---|"]
+    for n, x in runs.items():
+        k = f"{k_muscle_auto(lx / n):g}"
+        if n not in done:
+            lines.append(f"| {n}² | {k} | {x.status.values} | – | – | – |")
+            continue
+        rel = float(x.u_mean) / float(runs[done[-1]].u_mean) - 1
+        lines.append(f"| {n}² | {k} | {', '.join(f'{c:.3f}' for c in x.contraction_pulse.values if np.isfinite(c))} "
+                     f"| {float(x.u_mean):.3f} | {'–' if n == done[-1] else fmt(rel, '{:+.1%}')} | {float(x.wall_time):.0f} |")
+    return lines
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--analyse-only", action="store_true")
     args = ap.parse_args()
-    spec, spec_wo, spec_fine = sweep(), sweep_wo(), sweep_fine()
+    spec, spec_wo, spec_fine, spec_law = sweep(), sweep_wo(), sweep_fine(), sweep_law()
     if not args.analyse_only:
-        run_sweep(spec, results=OUT, n_jobs=args.jobs)
-        run_sweep(spec_wo, results=OUT, n_jobs=args.jobs)
-        run_sweep(spec_fine, results=OUT, n_jobs=args.jobs)
+        for s in (spec_law, spec, spec_wo, spec_fine):
+            run_sweep(s, results=OUT, n_jobs=args.jobs)
     wo = io.read(gather(spec_wo, results=OUT))
+    law = io.read(gather(spec_law, results=OUT))
     pts = points([(io.read(gather(s, results=OUT)), s["set"]["time.periods"]) for s in (spec, spec_fine)],
                  io.read(OUT / "coupling-ladder.nc"))
     lines = ["# Contraction and flow against the muscle stiffness, grid by grid", "",
@@ -170,6 +205,7 @@ def main():
     if np.isfinite(p):
         lines += ["", f"Fitted law (least squares over the grids with a k_muscle above): k_muscle = "
                   f"{k_inf:.0f} + {amp:.0f} (nx / 256)^-{p:.2f} N/m^3 for the full 5e-4 m box (h = 5e-4 m / nx)."]
+    lines += law_table(law)
     lines += ["", f"Womersley extremes, {spec_wo['set']['time.periods']} periods, cropped box (as the presets): "
               f"the scene's k_muscle and each grid's k_muscle for {TARGET:g} at Wo = 1; the last column is "
               "u_mean against the 256 x 160 run of the same kind.", "",

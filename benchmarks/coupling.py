@@ -48,7 +48,7 @@ from sweepib.scene import load_scene  # noqa: E402
 from sweepib.sweep import gather, rehash, run_sweep  # noqa: E402
 from pages import write_page  # noqa: E402
 
-SCENES = {m: str(ROOT / "sweeps" / "scenes" / f"{m}.yaml") for m in ("peristalsis", "neuromechanical")}
+SCENES = {m: str(ROOT / "benchmarks" / "scenes" / f"{m}.yaml") for m in ("peristalsis", "neuromechanical")}
 OUT = ROOT / "results" / "bench"
 COUPLINGS = ["delta", "divergence_free"]
 COST_GRIDS = (128, 256, 512)

@@ -39,7 +39,7 @@ from sweepib.signatures import remaining_drift  # noqa: E402
 from sweepib.sweep import gather, run_sweep  # noqa: E402
 from pages import write_page  # noqa: E402
 
-SCENES = {m: str(ROOT / "sweeps" / "scenes" / f"{m}.yaml") for m in ("peristalsis", "neuromechanical")}
+SCENES = {m: str(ROOT / "benchmarks" / "scenes" / f"{m}.yaml") for m in ("peristalsis", "neuromechanical")}
 OUT = ROOT / "results" / "bench"
 WO = [16.0, 8.0, 4.0]
 

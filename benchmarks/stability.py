@@ -44,7 +44,7 @@ from pages import write_page
 
 ROOT = Path(__file__).resolve().parents[1]
 MARKER = "<!-- stability-tables:end -->"   # hand-written findings below it are kept
-SCENES = ROOT / "sweeps" / "scenes"
+SCENES = ROOT / "benchmarks" / "scenes"
 HORIZON = 200          # steps per bisection probe (see the horizon study)
 AUTO_FACTOR = 4        # dt: auto is checked over AUTO_FACTOR x HORIZON steps
 REL_TOL = 0.01         # bisection stops when dt_fail / dt_max < 1 + REL_TOL

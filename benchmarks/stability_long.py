@@ -32,7 +32,7 @@ OUT = ROOT / "results" / "bench" / "stability_long"
 SAFETY = [0.6, 0.45, 0.3]   # fractions of the tethered-wall law
 
 
-SCENES = {m: str(ROOT / "sweeps" / "scenes" / f"{m}.yaml") for m in ("peristalsis", "impedance", "neuromechanical")}
+SCENES = {m: str(ROOT / "benchmarks" / "scenes" / f"{m}.yaml") for m in ("peristalsis", "impedance", "neuromechanical")}
 
 
 def tethered_law(nx: int, k_beam: float) -> float:

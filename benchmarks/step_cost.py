@@ -65,7 +65,7 @@ def scene(mech, n, threads):
     """The delta coupling's step (the one the breakdown and the NumPy baseline
     spell out); the divergence-free step of the neuromechanical default costs
     1.4-1.6x as much, measured in benchmarks/coupling.py."""
-    return sweepib.load_scene(ROOT / f"sweeps/scenes/{mech}.yaml", **{
+    return sweepib.load_scene(ROOT / f"benchmarks/scenes/{mech}.yaml", **{
         "grid.nx": n, "grid.ny": n, "solver.fft_threads": threads, "solver.fft_planner": "FFTW_MEASURE",
         "solver.coupling": "delta"})
 
@@ -296,7 +296,7 @@ def write_skips(skips):
 def startup(cold: bool):
     """Wall time of a fresh process that builds a model and takes one step."""
     code = ("import time; t=time.perf_counter(); import sweepib; from sweepib.model import Model; "
-            f"sc=sweepib.load_scene(r'{ROOT}/sweeps/scenes/neuromechanical.yaml', **{{'grid.nx':128,'grid.ny':128}}); "
+            f"sc=sweepib.load_scene(r'{ROOT}/benchmarks/scenes/neuromechanical.yaml', **{{'grid.nx':128,'grid.ny':128}}); "
             "m=Model(sc); m.step(); print(time.perf_counter()-t)")
     env = dict(os.environ)
     if cold:

@@ -6,6 +6,7 @@ the pages there (``--analyse-only``) must give back the committed pages and
 cubes unchanged: nothing is rerun, no cell turns ``missing``, and a page
 whose tables drifted from its data (or from the analysis code) fails here.
 """
+import re
 import shutil
 import subprocess
 import sys
@@ -57,3 +58,13 @@ def test_kept_cubes_survive_the_rebuild(clone):
         a, b = io.read(nc), io.read(clone / nc.relative_to(ROOT))
         a.attrs, b.attrs = {}, {}   # (they name the folder the cube was gathered in)
         xr.testing.assert_identical(a, b)
+
+
+def test_the_engines_k_muscle_law_is_the_fit_on_the_contraction_page(clone):
+    """k_muscle: auto uses the law docs/contraction.md fits to the kept runs (as it prints it)."""
+    from sweepib.mechanisms.neuromechanical import H_REF, K_AMP, K_INF, K_POW
+    fit = re.search(r"k_muscle = (\d+) \+ (\d+) \(nx / 256\)\^-([\d.]+) N/m\^3 for the full 5e-4 m box",
+                    (clone / "docs/contraction.md").read_text())
+    assert fit, "no fitted law on the rebuilt page"
+    assert tuple(map(float, fit.groups())) == (K_INF, K_AMP, K_POW)
+    assert H_REF == 5e-4 / 256

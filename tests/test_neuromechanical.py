@@ -8,7 +8,7 @@ import pytest
 import sweepib
 from sweepib.model import Model
 from sweepib.forces import MuscleForce
-from sweepib.mechanisms.neuromechanical import Neuromechanical
+from sweepib.mechanisms.neuromechanical import Neuromechanical, k_muscle_auto
 from sweepib.signatures import kymograph_fronts
 from sweepib.structure import racetrack
 
@@ -81,8 +81,10 @@ def test_coupled_run_pumps_and_contracts_as_activated(coupled_run):
     ds = coupled_run
     assert ds.attrs["status"] == "ok"
     assert float(ds.u_mean) > 0
-    # contraction reaches the calibrated 80 % within +-10 % at this coarse grid
-    assert 0.7 <= float(ds.contraction_pulse[0]) <= 0.9
+    # k_muscle 'auto' reaches the requested contraction 0.80 on this grid too (the law was fitted on
+    # 128^2-512^2; 96^2 is below it): within 0.02, where the fixed 4e3 of 128^2 gives 0.755 here
+    assert ds.attrs["k_muscle"] == k_muscle_auto(sweepib.scene_from_dataset(ds).grid.h)
+    assert abs(float(ds.contraction_pulse[0]) - 0.80) <= 0.02
     # the wall contracts on both sides of the pacemaker, outward from it
     sc = sweepib.scene_from_dataset(ds)
     s = np.linspace(0, sc.structure.length, ds.sizes["station"])
@@ -98,3 +100,14 @@ def test_coupled_run_pumps_and_contracts_as_activated(coupled_run):
     ok = np.isfinite(tf)
     assert ok.sum() > 10
     assert np.corrcoef(tf[ok], act[right][ok])[0, 1] > 0.9
+
+
+def test_k_muscle_auto_takes_the_calibrated_law_at_the_grid_spacing():
+    k = {n: Neuromechanical.stiffness(_scene(**{"grid.nx": n, "grid.ny": n})) for n in (128, 256, 600)}
+    assert k == {n: k_muscle_auto(5e-4 / n) for n in k}
+    assert k[128] > k[256] > k[600] > 0          # finer grids contract further at the same k_muscle
+    cropped = _scene(**{"grid.nx": 128, "grid.ny": 80, "grid.ly": 3.125e-4})   # same h as 128^2
+    assert Neuromechanical.stiffness(cropped) == k[128]
+    assert Neuromechanical.stiffness(_scene(**{"mechanism.k_muscle": 4000})) == 4000
+    with pytest.raises(sweepib.SceneError, match=r"mechanism\.k_muscle.*'auto'"):
+        _scene(**{"mechanism.k_muscle": "stiff"})

@@ -8,6 +8,11 @@ ell = L / fhn_length (m per FHN length unit); time tau (s per FHN time unit)
 fixed at (1 / f_ref) / fhn_period in ``constant`` mode (only the pacemaker
 period T / tau changes). Muscle stiffness k_e = k_muscle max(v, 0)^4 on a
 spring of rest length (1 - c) d.
+
+``k_muscle: auto`` (the default) takes k_muscle from the grid spacing h by
+the law calibrated for the SPEC's contraction: the same k_muscle contracts
+the heart further on finer grids (0.78 at 128^2, 0.87 at 512^2 for 4e3), so
+one value cannot give the requested 0.80 on every grid.
 """
 from __future__ import annotations
 
@@ -27,6 +32,19 @@ def _f(default, lo, hi, doc="", lo_open=True, hi_open=False):
     return field(default=default, metadata=dict(range=(lo, hi, lo_open, hi_open), doc=doc))
 
 
+# k_muscle (N/m^3) giving a peak contraction of 0.80 at Wo = 1, f = 1 Hz under the divergence-free
+# coupling: k = K_INF + K_AMP (h / H_REF)^K_POW, least squares over 128^2-512^2 (docs/contraction.md,
+# benchmarks/contraction.py; within 3.3 % of each grid's measured value).
+K_INF, K_AMP, K_POW = 2005.0, 1221.0, 1.63
+H_REF = 5.0e-4 / 256
+
+
+def k_muscle_auto(h: float) -> float:
+    """The calibrated k_muscle at grid spacing ``h`` (m), to 3 significant figures (the law's own
+    accuracy is 3 %)."""
+    return float(f"{K_INF + K_AMP * (h / H_REF) ** K_POW:.3g}")
+
+
 @dataclass(frozen=True)
 class NeuromechanicalParams:
     conduction: str = field(default="coupled", metadata=dict(
@@ -35,7 +53,10 @@ class NeuromechanicalParams:
     f_ref: float = _f(1.0, 0, 1000, "frequency (Hz) whose period fixes the constant-mode clock")
     pacemaker: float = _f(0.2, 0, 1, "pacemaker centre / L", hi_open=True)
     patch_width: float = _f(0.025, 0, 0.5, "pacemaker patch width / L")
-    k_muscle: float = _f(4.0e3, 0, math.inf, "muscle stiffness k_m, N/m^3 (docs/calibration.md)", lo_open=False)
+    k_muscle: float | str = field(default="auto", metadata=dict(
+        range=(0, math.inf, False, False), choices=("auto",),
+        doc="muscle stiffness k_m, N/m^3, or 'auto': calibrated for contraction 0.80 on each grid "
+            "(k_muscle_auto; docs/contraction.md)"))
     D: float = _f(100.0, 0, 1e4, "FHN diffusivity (FHN length^2 / FHN time)")
     a: float = _f(0.1, 0, 0.5, "FHN threshold", hi_open=True)
     eps: float = _f(0.005, 0, 1, "FHN recovery rate (see sweepib.fhn for why not 0.1)")
@@ -80,6 +101,12 @@ class Neuromechanical(Mechanism):
         T = scene.period if p.conduction == "coupled" else 1.0 / p.f_ref
         return T / p.fhn_period
 
+    @staticmethod
+    def stiffness(scene) -> float:
+        """k_muscle, N/m^3: the scene's number, or the calibrated law's at its grid for 'auto'."""
+        k = scene.mechanism.params.k_muscle
+        return k_muscle_auto(scene.grid.h) if k == "auto" else k
+
     @classmethod
     def stimulus_period(cls, scene) -> float:
         return scene.period / cls.time_scale(scene)
@@ -103,7 +130,7 @@ class Neuromechanical(Mechanism):
         rest = (1 - scene.structure.contraction) * scene.structure.diameter
         self.muscle = MuscleForce(self.pairs, np.full(len(self.pairs), rest))
         self.forces = [self.muscle]
-        self.k_muscle = p.k_muscle  # read by the dt law
+        self.k_muscle = self.stiffness(scene)  # read by the dt law
         self.ds = st.ds
 
     def update(self, t, X):
@@ -162,4 +189,5 @@ class Neuromechanical(Mechanism):
     def attrs(self):
         return {"fhn_substeps_total": int(self.cable.n_substeps_total),
                 "fhn_dt_sub_max": float(self.cable.dt_sub_max * self.tau),
-                "fhn_time_scale": self.tau, "fhn_length_scale": self.ell}
+                "fhn_time_scale": self.tau, "fhn_length_scale": self.ell,
+                "k_muscle": self.k_muscle}   # the value used (the scene may say 'auto')

@@ -1,0 +1,7 @@
+# The benchmarks' neuromechanical scene: the sweeps' one at the fixed k_muscle = 4e3 (calibrated at
+# 128^2, docs/calibration.md) that every ladder, reference and map of docs/ was run with before the
+# scene's k_muscle became 'auto' (per grid, docs/contraction.md). Kept so those results stay one
+# comparable set; benchmarks/contraction.py runs the 'auto' ladder from sweeps/scenes/ itself.
+base: ../../sweeps/scenes/neuromechanical.yaml
+mechanism:
+  k_muscle: 4.0e3
