@@ -41,7 +41,8 @@ H_REF = 5.0e-4 / 256
 
 def k_muscle_auto(h: float) -> float:
     """The calibrated k_muscle at grid spacing ``h`` (m), to 3 significant figures (the law's own
-    accuracy is 3 %)."""
+    accuracy is 3 %). Measured under the divergence-free coupling, the scene's: under delta the
+    same k contracts the 128^2 heart about 0.02 further (docs/calibration.md)."""
     return float(f"{K_INF + K_AMP * (h / H_REF) ** K_POW:.3g}")
 
 

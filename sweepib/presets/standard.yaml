@@ -5,32 +5,33 @@
 # coupling (set in sweeps/scenes/neuromechanical.yaml), peristalsis and
 # impedance the delta coupling.
 # This does NOT meet a 5 % u_mean budget. Measured u_mean error at Wo = 1
-# (grid ladders, docs/accuracy.md and docs/coupling.md): peristalsis +34 %
-# against the 600^2 reference; neuromechanical -43 to -44 % against the grid limit
-# of 1.20-1.23 U that the ladders of both couplings extrapolate to (the
-# delta coupling gave -56 %); impedance |du| = 0.0005 U (its net flow is
-# zero within ~0.005 U at every grid).
-# At Wo = 0.3: peristalsis +37 % against 600^2; neuromechanical -49 % against
-# the divergence-free 512^2 run, which is itself not converged (0.091 vs
-# 0.178 U). At Wo = 16 (settled flow, no finer reference): peristalsis
+# (grid ladders, docs/accuracy.md, docs/coupling.md, docs/contraction.md):
+# peristalsis +34 % against the 600^2 reference; neuromechanical (k_muscle
+# auto, 5780 here) 0.808 U over 2 periods against 0.913 and 0.896 U at 256^2
+# and 384^2 on the ladder of the same scene, every grid contracting 0.80-0.81
+# (docs/contraction.md): -10 to -11.5 % (its 512^2 and 600^2 runs are under
+# way); impedance |du| = 0.0005 U (its net flow is zero within ~0.005 U at
+# every grid). Before k_muscle: auto (fixed 4e3) neuromechanical was -43 to
+# -44 % against the 4e3 ladders' limit of 1.20-1.23 U, most of it the
+# contraction changing with the grid (0.78 here, 0.87 at 512^2).
+# At Wo = 0.3: peristalsis +37 % against 600^2; neuromechanical -8.8 % against
+# 256 x 160 with each grid's k_muscle (5800 and 3300, the law's values within
+# 2 %; docs/contraction.md; at 4e3: -49 % against a 512^2 run that is itself
+# not converged). At Wo = 16 (settled flow, no finer reference): peristalsis
 # 4.19 U on this grid (mean of 12 periods) against 4.35 U on 256 x 160
 # (docs/settling.md); neuromechanical 2.97 U (mean of the last third of 12
-# periods) against 2.81 and 3.13 U on 256 x 160 and 384 x 240, inside its
-# per-beat scatter of +-15 % (docs/coupling.md).
-# Much of the neuromechanical error is the contraction: k_muscle = 4e3
-# contracts the heart 0.78 here but 0.87 at 512^2; with k_muscle set per
-# grid for the SPEC's 0.80 (not adopted), 128^2 is 8-11 % below 256^2-384^2
-# (docs/contraction.md).
+# periods, k_muscle 4e3) against 2.81 and 3.13 U on 256 x 160 and 384 x 240,
+# inside its per-beat scatter of +-15 % (docs/coupling.md).
 # The flow depends on resolving the 0.2 d gap at peak contraction (1.8 cells
 # here, 7.2 at 512^2). What is within 5 % at Wo = 1: peristalsis from 384^2
 # under either coupling (+3.8 % delta, +2.7 % divergence-free);
-# neuromechanical at 512^2 under the divergence-free coupling (2-4.5 % below
-# the grid limit; 93 min per 2-period run on one core), while the delta
-# coupling's 512^2 and 600^2 runs are 9-12 % and 6-9 % low. 256^2 gives
-# peristalsis +21 %, neuromechanical -15 to -18 % (divergence-free) at about 10x
-# the cost of this preset. At the extremes no setting is shown within 5 %
-# for neuromechanical: at Wo = 0.3 it still rises at 512^2 (divergence-free)
-# and 600^2 (delta), at Wo = 16 it scatters per beat. Peristalsis at
+# neuromechanical at k_muscle auto: 256^2 is 1.9 % above 384^2 (to be
+# checked against the 512^2 and 600^2 runs); at the fixed 4e3 only 512^2
+# was (2-4.5 % below that ladder's limit; 93 min per 2-period run on one
+# core). 256^2 gives peristalsis +21 % at about 10x the cost of this preset.
+# At the extremes no setting is shown within 5 % for neuromechanical: at
+# Wo = 0.3 the 4e3 ladders still rise at 512^2 (divergence-free) and 600^2
+# (delta), at Wo = 16 it scatters per beat. Peristalsis at
 # Wo = 0.3 is within 1.9 % at 512^2; at Wo = 16 (with
 # mechanism.conserve_lumen) the two couplings are still 9 % apart at
 # 512 x 320 and neither ladder has converged (docs/coupling.md).
