@@ -36,7 +36,7 @@ OUT = ROOT / "results" / "bench"
 SCENE = str(ROOT / "sweeps" / "scenes" / "neuromechanical.yaml")
 # k_muscle (N/m^3) by grid, chosen around the contraction 0.80 of each grid
 POINTS = {128: (5e3, 7e3, 1e4), 256: (2.5e3, 3e3), 384: (2.5e3,)}
-LADDER_K = 4e3   # the scene's k_muscle, the value of every point of the coupling ladder
+LADDER_K = 4e3   # the benchmarks' fixed k_muscle (benchmarks/scenes/), that of every coupling-ladder point
 TARGET = 0.8
 
 
@@ -80,13 +80,13 @@ def sweep_law() -> dict:
 
 
 # k_muscle for a peak contraction of 0.80 at Wo = 1 (the table this script writes, rounded) on the
-# cropped boxes of the presets (same h as the full box of the same nx), against the scene's 4e3
+# cropped boxes of the presets (same h as the full box of the same nx), against the fixed 4e3
 AT_TARGET = {128: 5.8e3, 256: 3.3e3}
 WO_EXTREMES = (0.3, 16.0)
 
 
 def sweep_wo() -> dict:
-    """Wo = 0.3 and 16 on the `standard` grid (128 x 80) and twice as fine, at the scene's k_muscle
+    """Wo = 0.3 and 16 on the `standard` grid (128 x 80) and twice as fine, at the fixed k_muscle
     and at each grid's k_muscle for 0.80: does the per-grid calibration carry to other Wo?"""
     ks = sorted({LADDER_K, *AT_TARGET.values()})
     return {"name": "contraction-wo", "scenes": {"mechanism": {"neuromechanical": SCENE}}, "preset": "none",
@@ -207,13 +207,13 @@ def main():
                   f"{k_inf:.0f} + {amp:.0f} (nx / 256)^-{p:.2f} N/m^3 for the full 5e-4 m box (h = 5e-4 m / nx)."]
     lines += law_table(law)
     lines += ["", f"Womersley extremes, {spec_wo['set']['time.periods']} periods, cropped box (as the presets): "
-              f"the scene's k_muscle and each grid's k_muscle for {TARGET:g} at Wo = 1; the last column is "
+              f"the fixed k_muscle = {LADDER_K:g} and each grid's k_muscle for {TARGET:g} at Wo = 1; the last column is "
               "u_mean against the 256 x 160 run of the same kind.", "",
               "| Wo | k_muscle | grid | peak contraction per pulse | u_mean | against 256 x 160 |",
               "|---|---|---|---|---|---|"]
     for w in wo.wo.values:
-        for kind in ("scene", "per grid"):
-            ks = {n: LADDER_K if kind == "scene" else AT_TARGET[n] for n in AT_TARGET}
+        for kind in ("fixed", "per grid"):
+            ks = {n: LADDER_K if kind == "fixed" else AT_TARGET[n] for n in AT_TARGET}
             fine = wo.sel(mechanism="neuromechanical", wo=w, nx=max(ks), k_muscle=ks[max(ks)])
             for n, k in ks.items():
                 x = wo.sel(mechanism="neuromechanical", wo=w, nx=n, k_muscle=k)
