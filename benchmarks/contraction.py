@@ -11,10 +11,11 @@ requested contraction (linear between the two points around it).
 
     .venv/bin/python benchmarks/contraction.py [--jobs 1] [--analyse-only]
 
-Also one point at 512^2 (one period), and Wo = 0.3 and 16 on
-the `standard` grid and twice as fine, at both k_muscle choices. Jobs under
-results/bench/contraction-grid/, contraction-fine/ and contraction-wo/
-(resumable), cubes results/bench/contraction-*.nc.
+Also one point at 512^2 (one period); Wo = 0.3 and 16 on the `standard`
+grid and twice as fine, at both k_muscle choices; and the scene's own
+`k_muscle: auto` on every grid, 128^2-600^2. Jobs under
+results/bench/contraction-grid/, contraction-fine/, contraction-wo/ and
+contraction-law/ (resumable), cubes results/bench/contraction-*.nc.
 """
 from __future__ import annotations
 
@@ -73,10 +74,7 @@ LAW_GRIDS = (600, 128, 256, 384, 512)
 
 
 def sweep_law() -> dict:
-    return {"name": "contraction-law", "scenes": {"mechanism": {"neuromechanical": SCENE}}, "preset": "none",
-            "set": {"outputs.boundary": False, "fluid.wo": 1.0, "time.periods": 2,
-                    "solver.coupling": "divergence_free", "mechanism.k_muscle": "auto"},
-            "zip": [{"grid.nx": list(LAW_GRIDS), "grid.ny": list(LAW_GRIDS)}]}
+    return sweep("contraction-law", {n: ("auto",) for n in LAW_GRIDS})
 
 
 # k_muscle for a peak contraction of 0.80 at Wo = 1 (the table this script writes, rounded) on the
@@ -151,7 +149,7 @@ def law_table(cube) -> list[str]:
     """The `auto` ladder: each grid's k_muscle from the law, its contraction and u_mean (against the
     finest grid that finished)."""
     lx = load_scene(SCENE).grid.lx   # the sweep's full box
-    runs = {int(n): cube.sel(mechanism="neuromechanical", nx=n) for n in sorted(cube.nx.values)}
+    runs = {int(n): cube.sel(mechanism="neuromechanical", nx=n, k_muscle="auto") for n in sorted(cube.nx.values)}
     done = [n for n, x in runs.items() if str(x.status.values) == "ok"]
     lines = ["", "The scene's own k_muscle, `auto` (the law above, to 3 figures, as sweepib applies it), "
              "2 periods: the Wo = 1 ladder at the requested contraction (sweep `contraction-law`).", "",
@@ -183,7 +181,7 @@ def main():
                  io.read(OUT / "coupling-ladder.nc"))
     lines = ["# Contraction and flow against the muscle stiffness, grid by grid", "",
              "Command: `.venv/bin/python benchmarks/contraction.py` (jobs under "
-             "`results/bench/contraction-grid/`, `contraction-fine/` and `contraction-wo/`, cubes `results/bench/contraction-*.nc`; the "
+             "`results/bench/contraction-grid/`, `contraction-fine/`, `contraction-wo/` and `contraction-law/`, cubes `results/bench/contraction-*.nc`; the "
              f"k_muscle = {LADDER_K:g} points are the neuromechanical runs of the Wo = 1 ladder, "
              "`results/bench/coupling-ladder.nc`). Neuromechanical, Wo = 1, f = 1 Hz, from rest, "
              "full box, divergence-free coupling, dt auto, one thread per run.", "",
