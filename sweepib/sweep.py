@@ -438,8 +438,8 @@ def run_sweep(sweep: Sweep | str | os.PathLike | dict, *, preset: str | None = N
                 source = _job_source(layout, job.digest, kept)
                 reason = (source.attrs if not isinstance(source, Path) else _job_attrs(source) or {}).get("reason", "")
                 report.problems.append((job.label(), status, reason))
-        if gather_cube:
-            report.cube = gather(sweep, results=results)
+        if gather_cube:   # the cube is unchanged since `kept` was read: we hold the lock
+            report.cube = _gather(sweep, jobs, layout, kept)
     return report
 
 
@@ -507,8 +507,15 @@ def gather(sweep: Sweep | str | os.PathLike | dict, *, preset: str | None = None
 
     if not isinstance(sweep, Sweep):
         sweep = load_sweep(sweep, preset)
-    jobs = expand(sweep)
     layout = Layout(Path(results).resolve(), sweep.name)
+    return _gather(sweep, expand(sweep), layout, io.finished_cells(layout.cube))
+
+
+def _gather(sweep: Sweep, jobs: list[Job], layout: Layout, kept: dict) -> Path:
+    """:func:`gather` with the jobs expanded and ``kept``, the cells of the
+    cube being replaced, already read (``run_sweep`` has both)."""
+    from . import io
+
     values = _resolved_values(sweep, jobs)
     dims = [(a.name, [v[0] for v in values[n]],
              {"scene_key": ", ".join(a.keys) if a.keys else "(base scene)", "sweep_entry": a.source})
@@ -516,7 +523,6 @@ def gather(sweep: Sweep | str | os.PathLike | dict, *, preset: str | None = None
     extra = [(key.split(".")[1] if key.split(".")[1] not in sweep.dims() else key.replace(".", "_"),
               a.name, [v[j] for v in values[n]], {"scene_key": key})
              for n, a in enumerate(sweep.axes) for j, key in enumerate(a.keys) if j > 0]
-    kept = io.finished_cells(layout.cube)   # where a job file is gone, its cell of the last cube
     cells = [(job.index, job.digest, _job_source(layout, job.digest, kept)) for job in jobs]
     from_cube = sum(not isinstance(p, Path) for _, _, p in cells)
     if from_cube:
