@@ -26,16 +26,17 @@ import subprocess
 import sys
 import tempfile
 import time
-import tracemalloc
 from pathlib import Path
 
 import numpy as np
+from numba import njit
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 import sweepib  # noqa: E402
 from sweepib.kernels import fluid as kf  # noqa: E402
+from sweepib.memory import traced  # noqa: E402
 from sweepib.model import Model  # noqa: E402
 from pages import write_page  # noqa: E402
 
@@ -105,6 +106,30 @@ def breakdown(model):
     parts["FFT inverse (2 x 2 real)"] = 2 * inv
     floor = 2 * fwd + 2 * inv
     return floor, parts
+
+
+@njit(cache=True)
+def _stream(out, a, x, b, y):
+    """out = a x + b y over flat arrays: each byte read and written once,
+    next to no arithmetic (the least a pass over those arrays can cost)."""
+    for i in range(out.size):
+        out[i] = a * x[i] + b * y[i]
+
+
+def grid_traffic(model):
+    """Per-step seconds of the bytes the step's grid passes cannot avoid,
+    streamed once with nothing else done: stage 1 reads u and writes the rhs,
+    stage 2 reads u and u_half and writes the rhs, and each Fourier solve
+    reads and writes the transform in place. With FFTW a black box these
+    passes come on top of the floor, so floor + this + the point work is
+    the least a step of this scheme costs."""
+    fl = model.fluid
+    u, uh, rhs, r = (a.reshape(-1) for a in (fl.u, fl.u_half, fl._rhs, fl._rhs_hat_r))
+    return (best_time(lambda: _stream(rhs, 1.0, u, 0.0, u)) + best_time(lambda: _stream(rhs, 1.0, u, 1.0, uh))
+            + 2 * best_time(lambda: _stream(r, 1.0, r, 0.0, r)))
+
+
+POINT_WORK = ("stencil (x2)", "interpolate (x2)", "forces + mechanism", "spread (x2)")
 
 
 class _TimedPlan:
@@ -201,25 +226,12 @@ class NumpyStep:
         return X + dt * Uh
 
 
-def _traced(model, steps):
-    """(net growth, peak) of traced memory over `steps` steps, bytes."""
-    tracemalloc.start()
-    snap0 = tracemalloc.take_snapshot()
-    tracemalloc.reset_peak()
-    for _ in range(steps):
-        model.step()
-    peak = tracemalloc.get_traced_memory()[1]
-    stats = tracemalloc.take_snapshot().compare_to(snap0, "lineno")
-    tracemalloc.stop()
-    return sum(max(s.size_diff, 0) for s in stats), peak
-
-
 def allocations(make, short=50, long=250):
     """Bytes allocated per step and the largest transient, from the growth
     over `short` and over `long` steps of two fresh models (tracemalloc's
     own bookkeeping, the same in both, cancels; it sees NumPy buffers)."""
-    g_short, p_short = _traced(make(), short)
-    g_long, p_long = _traced(make(), long)
+    g_short, p_short = traced(make().step, short)
+    g_long, p_long = traced(make().step, long)
     return max(p_short, p_long), max(g_long - g_short, 0) / (long - short)
 
 
@@ -324,6 +336,7 @@ def main():
                            points=m.structure.n)
                 if th == 1:
                     row["ffts_in_step"] = ffts_in_step(warm_model(mech, n, th))
+                    row["traffic"] = grid_traffic(warm_model(mech, n, th))
                 if th == 1 and n <= args.numpy_max:
                     ref = NumpyStep(warm_model(mech, n, th))
                     row["numpy_step"] = best_time(ref.step, min_time=1.0, repeats=3)
@@ -351,7 +364,9 @@ def write(rows, cold, warm, skips=()):
          "parts": (("run", "part"), [[r["parts"][k] for k in names] for r in rows], {"units": "s"}),
          "numpy_step": ("run", [r.get("numpy_step", np.nan) for r in rows], {"units": "s"}),
          "ffts_in_step": ("run", [r.get("ffts_in_step", np.nan) for r in rows],
-                          {"units": "s", "long_name": "the step's own FFTs, timed inside the step"})},
+                          {"units": "s", "long_name": "the step's own FFTs, timed inside the step"}),
+         "traffic": ("run", [r.get("traffic", np.nan) for r in rows],
+                     {"units": "s", "long_name": "the grid passes' bytes streamed once"})},
         coords={"mechanism": ("run", [r["mechanism"] for r in rows]), "grid": ("run", [r["grid"] for r in rows]),
                 "threads": ("run", [r["threads"] for r in rows]), "part": names},
         attrs={"cold_startup_s": cold, "warm_startup_s": warm})
@@ -388,6 +403,22 @@ def write(rows, cold, warm, skips=()):
             lines.append(f"| {r['mechanism']} | {r['grid']}² | {r['floor'] * 1e3:.3f} | "
                          f"{r['ffts_in_step'] * 1e3:.3f} | {r['ffts_in_step'] / r['floor']:.2f} | "
                          f"{r['step'] / r['ffts_in_step']:.2f} |")
+    lines += ["", "## How close a step of this scheme can get to the floor (single thread)", "",
+              "With FFTW a black box, the grid passes between the transforms (each stage's rhs, each "
+              "Fourier solve) cannot hide inside them. `grid traffic` streams the bytes those passes must "
+              "read and write once, with no stencil and no arithmetic (`grid_traffic`); `point work` is "
+              "the breakdown's stencils, interpolation, forces and spreading. `least step` = floor + point "
+              "work + grid traffic, the cost of a step with every pass at memory speed and FFTs as fast as "
+              "the floor's; `least, FFTs as in the step` uses the transforms' in-step time instead.", "",
+              "| mechanism | grid | floor (ms) | point work (ms) | grid traffic (ms) | least step / floor | "
+              "least, FFTs as in the step / floor | step / floor |", "|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        if "traffic" in r:
+            pw = sum(r["parts"][k] for k in POINT_WORK)
+            lines.append(f"| {r['mechanism']} | {r['grid']}² | {r['floor'] * 1e3:.3f} | {pw * 1e3:.3f} | "
+                         f"{r['traffic'] * 1e3:.3f} | {(r['floor'] + pw + r['traffic']) / r['floor']:.2f} | "
+                         f"{(r['ffts_in_step'] + pw + r['traffic']) / r['floor']:.2f} | "
+                         f"{r['step'] / r['floor']:.2f} |")
     if skips:
         lines += ["", "## What a scene can skip: speed-up of each skip, side by side", "",
                   "Default step = 128² or 256² full box with every always-on skip. A speed-up is the step without "

@@ -161,30 +161,22 @@ def test_step_loop_allocates_nothing_that_grows(mech, tracers, coupling):
     largest transient is far below one grid row of fields (64 x 64 x 8 B =
     32 KiB) or one beat row of the FHN cable (8 KiB). The window includes
     FHN activations, whose beat bookkeeping used to allocate, and tracers."""
-    import tracemalloc
-
+    from sweepib.memory import traced
     from sweepib.model import Model
 
-    def traced(steps):
+    def run(steps):
         m = Model(_scene(mech, **{"grid.nx": 64, "grid.ny": 64, "solver.coupling": coupling}))
         if tracers:
             m.add_tracers(m.X[::10] + [0.0, 1e-6])
         for _ in range(20):
             m.step()
         before = m.mechanism.cable.n_activations.sum() if mech == "neuromechanical" else 0
-        tracemalloc.start()
-        snap = tracemalloc.take_snapshot()
-        tracemalloc.reset_peak()
-        for _ in range(steps):
-            m.step()
-        peak = tracemalloc.get_traced_memory()[1]
-        grown = sum(max(s.size_diff, 0) for s in tracemalloc.take_snapshot().compare_to(snap, "lineno"))
-        tracemalloc.stop()
+        grown, peak = traced(m.step, steps)
         if mech == "neuromechanical":
             assert m.mechanism.cable.n_activations.sum() > before   # nodes activated meanwhile
         return grown, peak
 
-    (g50, p50), (g250, p250) = traced(50), traced(250)
+    (g50, p50), (g250, p250) = run(50), run(250)
     assert g250 - g50 < 200 * 8          # under 8 B per step for the 200 extra steps
     assert max(p50, p250) < 4096
 
