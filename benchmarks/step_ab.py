@@ -8,8 +8,11 @@ one fresh process per tree, alternately, and each process times
 ``Model.step()`` of the peristalsis and neuromechanical scenes at the
 standard grid (128 x 80, cropped box) and at 256², in thread time (median
 of 5 blocks after 30 warm-up steps), so a busy second core or a drifting
-machine weighs on both trees alike. Prints one JSON line per process, then
-each case's range and its new/old ratio per round.
+machine weighs on both trees alike. Each tree loads its own
+``sweeps/scenes/`` (an old tree may not read today's keys), with k_muscle
+pinned to 4e3 so a tree from before ``k_muscle: auto`` runs the same scene.
+Prints one JSON line per process, then each case's range and its new/old
+ratio per round.
 """
 from __future__ import annotations
 
@@ -23,6 +26,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 GRIDS = {"128x80": {"grid.nx": 128, "grid.ny": 80, "grid.ly": 3.125e-4},
          "256x256": {"grid.nx": 256, "grid.ny": 256}}
+PINNED = {"neuromechanical": {"mechanism.k_muscle": 4.0e3}}   # the same in every tree
 
 
 def measure(tree: Path) -> dict:
@@ -35,7 +39,7 @@ def measure(tree: Path) -> dict:
     out = {}
     for mech in ("peristalsis", "neuromechanical"):
         for name, grid in GRIDS.items():
-            scene = sweepib.load_scene(tree / f"sweeps/scenes/{mech}.yaml", **grid,
+            scene = sweepib.load_scene(tree / f"sweeps/scenes/{mech}.yaml", **grid, **PINNED.get(mech, {}),
                                        **{"solver.fft_planner": "FFTW_MEASURE"})
             m = Model(scene)
             for _ in range(30):
