@@ -8,6 +8,8 @@ For each grid and thread count, one process times, side by side:
 * each piece of the step (interpolation, forces + mechanism, spreading,
   stage rhs, Fourier solve, FFTs) called exactly as the step calls it;
 * the step's own FFTs timed inside the step, against the floor's;
+* the least step of the scheme: floor + point work + the bytes of the grid
+  passes between the transforms streamed once (``grid_traffic``);
 * a straightforward NumPy implementation of the same step (vectorised
   spreading/interpolation with np.add.at / fancy indexing, numpy.fft);
 * allocations inside the step loop (tracemalloc over many steps);
