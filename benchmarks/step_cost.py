@@ -43,25 +43,35 @@ from sweepib.model import Model  # noqa: E402
 from pages import write_page  # noqa: E402
 
 
-def best_time(fn, min_time=0.3, repeats=5):
-    """Median over `repeats` batches of the per-call time, s."""
+def _batch(fn, seconds):
+    """Calls of `fn` that take at least `seconds` (after one warm-up call)."""
     fn()
     n = 1
-    while True:
-        t0 = time.perf_counter()
-        for _ in range(n):
-            fn()
-        dt = time.perf_counter() - t0
-        if dt > min_time / repeats or n > 1 << 16:
-            break
+    while _per_call(fn, n) * n <= seconds and n <= 1 << 16:
         n *= 2
-    out = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        for _ in range(n):
-            fn()
-        out.append((time.perf_counter() - t0) / n)
-    return float(np.median(out))
+    return n
+
+
+def _per_call(fn, n):
+    t0 = time.perf_counter()
+    for _ in range(n):
+        fn()
+    return (time.perf_counter() - t0) / n
+
+
+def best_time(fn, min_time=0.3, repeats=5):
+    """Median over `repeats` batches of the per-call time, s."""
+    n = _batch(fn, min_time / repeats)
+    return float(np.median([_per_call(fn, n) for _ in range(repeats)]))
+
+
+def interleaved(fn, ref, min_time=1.0, rounds=7):
+    """(per-call s of `fn`, of `ref`, median ratio fn / ref) from batches of
+    the two timed in turn, one ratio per round: a machine that drifts or a
+    neighbour that comes and goes weighs on both sides of each ratio."""
+    n, m = _batch(fn, min_time / rounds), _batch(ref, min_time / rounds)
+    a, b = zip(*((_per_call(fn, n), _per_call(ref, m)) for _ in range(rounds)))
+    return float(np.median(a)), float(np.median(b)), float(np.median(np.divide(a, b)))
 
 
 def scene(mech, n, threads):
@@ -85,8 +95,8 @@ def warm_model(mech, n, threads, over=None, steps=20):
 
 def breakdown(model):
     """Per-step seconds of each piece, called as Model._step_midpoint calls
-    it, and the FFT floor. The timing loops leave the buffers meaningless:
-    the caller discards the model afterwards."""
+    it. The timing loops leave the buffers meaningless: the caller discards
+    the model afterwards."""
     m, fl, g = model, model.fluid, model.grid
     parts = {}
     st = m._at_half.at(m.X_half)
@@ -106,8 +116,7 @@ def breakdown(model):
     inv = best_time(fl._inv.execute)
     parts["FFT forward (2 x 2 real)"] = 2 * fwd
     parts["FFT inverse (2 x 2 real)"] = 2 * inv
-    floor = 2 * fwd + 2 * inv
-    return floor, parts
+    return parts
 
 
 @njit(cache=True)
@@ -250,7 +259,8 @@ ADOPTING = ("cropped box", "no advection")   # skips that change the scene (the 
 
 def skip_speedups(grids=(128, 256)):
     """Speed-up of each skip, from step times measured side by side in one
-    process: for a skip a scene may take (cropped box, no advection) the
+    process (in turn, `interleaved`, but for the FHN's, a sum of three
+    times): for a skip a scene may take (cropped box, no advection) the
     default step over the step with it; for an always-on skip the step
     without it (extra work added back) over the default step."""
     out = []
@@ -262,11 +272,11 @@ def skip_speedups(grids=(128, 256)):
             for label, how in SKIPS.items():
                 if isinstance(how, dict):
                     over = dict(how, **({"grid.ny": int(0.625 * n)} if "grid.ly" in how else {}))
-                    t = best_time(warm_model(mech, n, 1, over).step, min_time=1.0)
-                    speedup[label] = t0 / t if label in ADOPTING else t / t0
+                    other = warm_model(mech, n, 1, over).step
+                    pair = (m.step, other) if label in ADOPTING else (other, m.step)
+                    speedup[label] = interleaved(*pair)[2]
                 elif how == "fields":
-                    t = best_time(lambda: (m.step(), m.pressure(), m.fluid.vorticity()), min_time=1.0)
-                    speedup[label] = t / t0
+                    speedup[label] = interleaved(lambda: (m.step(), m.pressure(), m.fluid.vorticity()), m.step)[2]
                 elif mech != "neuromechanical":  # what carrying a cable and muscles would add
                     nm = warm_model("neuromechanical", n, 1)
                     t_nm, t_own = (best_time(_advancing(x), min_time=0.5) for x in (nm, m))
@@ -330,11 +340,13 @@ def main():
     for mech in ("peristalsis", "neuromechanical"):
         for n in args.grids:
             for th in args.threads:
-                # each measurement on a fresh model: the part timings spoil the state
-                m = warm_model(mech, n, th)
-                step = best_time(m.step, min_time=1.0)
-                floor, parts = breakdown(warm_model(mech, n, th))
-                row = dict(mechanism=mech, grid=n, threads=th, step=step, floor=floor, parts=parts,
+                # each measurement on a fresh model: the part timings spoil the state (the floor's
+                # plans, of a second model, run on its buffers while the first one steps)
+                m, fl = warm_model(mech, n, th), warm_model(mech, n, th).fluid
+                step, floor, ratio = interleaved(m.step, lambda: (fl._fwd.execute(), fl._fwd.execute(),
+                                                                  fl._inv.execute(), fl._inv.execute()))
+                parts = breakdown(warm_model(mech, n, th))
+                row = dict(mechanism=mech, grid=n, threads=th, step=step, floor=floor, ratio=ratio, parts=parts,
                            points=m.structure.n)
                 if th == 1:
                     row["ffts_in_step"] = ffts_in_step(warm_model(mech, n, th))
@@ -346,7 +358,7 @@ def main():
                     row["alloc_peak"], row["alloc_per_step"] = allocations(lambda: warm_model(mech, n, th))
                 rows.append(row)
                 print(f"{mech:16s} {n:4d}^2 threads={th}: step {step * 1e3:.3f} ms, floor {floor * 1e3:.3f} ms, "
-                      f"ratio {step / floor:.2f}" + (f", numpy/ours {row['numpy_step'] / step:.1f}"
+                      f"ratio {ratio:.2f}" + (f", numpy/ours {row['numpy_step'] / step:.1f}"
                                                      if "numpy_step" in row else ""), flush=True)
     skips = skip_speedups()
     write_skips(skips)
@@ -363,6 +375,8 @@ def write(rows, cold, warm, skips=()):
     ds = xr.Dataset(
         {"step": ("run", [r["step"] for r in rows], {"units": "s"}),
          "floor": ("run", [r["floor"] for r in rows], {"units": "s", "long_name": "4 fwd + 4 inv real FFTs"}),
+         "ratio": ("run", [r["ratio"] for r in rows],
+                   {"long_name": "step / floor, median of the ratios of batches timed in turn"}),
          "parts": (("run", "part"), [[r["parts"][k] for k in names] for r in rows], {"units": "s"}),
          "numpy_step": ("run", [r.get("numpy_step", np.nan) for r in rows], {"units": "s"}),
          "ffts_in_step": ("run", [r.get("ffts_in_step", np.nan) for r in rows],
@@ -376,7 +390,9 @@ def write(rows, cold, warm, skips=()):
     lines = ["# Performance: step cost against the FFT floor", "",
              "Measured by `make bench-step` (`benchmarks/step_cost.py`); every number in a row comes",
              "from the same process, side by side. The floor is the 4 forward + 4 inverse real 2D FFTs",
-             "the two-stage scheme needs per step, run with the solver's own pyFFTW plans. The step is the",
+             "the two-stage scheme needs per step, run with the solver's own pyFFTW plans; step / floor is the",
+             "median over 7 rounds of the ratio of a batch of steps to a batch of floors timed right after it,",
+             "so a drifting machine weighs on both (the ms columns are the medians of each). The step is the",
              "delta coupling's; the divergence-free one (the neuromechanical scene's default) adds 2 + 2",
              "transforms and costs 1.4-1.6x as much (docs/coupling.md).", "",
              "| mechanism | grid | threads | points | step (ms) | floor (ms) | step / floor | NumPy step / ours | alloc per step |",
@@ -385,7 +401,7 @@ def write(rows, cold, warm, skips=()):
         npr = f"{r['numpy_step'] / r['step']:.1f}x" if "numpy_step" in r else "–"
         al = f"{r['alloc_per_step']:.0f} B (peak {r['alloc_peak'] / 1024:.0f} KiB)" if "alloc_peak" in r else "–"
         lines.append(f"| {r['mechanism']} | {r['grid']}² | {r['threads']} | {r['points']} | {r['step'] * 1e3:.3f} | "
-                     f"{r['floor'] * 1e3:.3f} | {r['step'] / r['floor']:.2f} | {npr} | {al} |")
+                     f"{r['floor'] * 1e3:.3f} | {r['ratio']:.2f} | {npr} | {al} |")
     lines += ["", "## Breakdown (ms per step, single thread)", "",
               "| mechanism | grid | " + " | ".join(names) + " | sum of parts | whole step |",
               "|---|---|" + "---|" * (len(names) + 2)]
@@ -420,7 +436,7 @@ def write(rows, cold, warm, skips=()):
             lines.append(f"| {r['mechanism']} | {r['grid']}² | {r['floor'] * 1e3:.3f} | {pw * 1e3:.3f} | "
                          f"{r['traffic'] * 1e3:.3f} | {(r['floor'] + pw + r['traffic']) / r['floor']:.2f} | "
                          f"{(r['ffts_in_step'] + pw + r['traffic']) / r['floor']:.2f} | "
-                         f"{r['step'] / r['floor']:.2f} |")
+                         f"{r['ratio']:.2f} |")
     if skips:
         lines += ["", "## What a scene can skip: speed-up of each skip, side by side", "",
                   "Default step = 128² or 256² full box with every always-on skip. A speed-up is the step without "
