@@ -128,16 +128,34 @@ def _stream(out, a, x, b, y):
 
 
 def grid_traffic(model):
-    """Per-step seconds of the bytes the step's grid passes cannot avoid,
-    streamed once with nothing else done: stage 1 reads u and writes the rhs,
+    """A call that streams, once and with nothing else done, the bytes a
+    step's grid passes cannot avoid: stage 1 reads u and writes the rhs,
     stage 2 reads u and u_half and writes the rhs, and each Fourier solve
     reads and writes the transform in place. With FFTW a black box these
     passes come on top of the floor, so floor + this + the point work is
     the least a step of this scheme costs."""
     fl = model.fluid
     u, uh, rhs, r = (a.reshape(-1) for a in (fl.u, fl.u_half, fl._rhs, fl._rhs_hat_r))
-    return (best_time(lambda: _stream(rhs, 1.0, u, 0.0, u)) + best_time(lambda: _stream(rhs, 1.0, u, 1.0, uh))
-            + 2 * best_time(lambda: _stream(r, 1.0, r, 0.0, r)))
+
+    def call():
+        _stream(rhs, 1.0, u, 0.0, u)
+        _stream(rhs, 1.0, u, 1.0, uh)
+        _stream(r, 1.0, r, 0.0, r)
+        _stream(r, 1.0, r, 0.0, r)
+    return call
+
+
+def floor_call(fluid):
+    """The floor as one call: a step's plans run back to back, 2 + 2
+    executions of 2 real 2D FFTs each (they leave the buffers meaningless)."""
+    fwd, inv = fluid._fwd.execute, fluid._inv.execute
+
+    def call():
+        fwd()
+        fwd()
+        inv()
+        inv()
+    return call
 
 
 POINT_WORK = ("stencil (x2)", "interpolate (x2)", "forces + mechanism", "spread (x2)")
@@ -342,15 +360,14 @@ def main():
             for th in args.threads:
                 # each measurement on a fresh model: the part timings spoil the state (the floor's
                 # plans, of a second model, run on its buffers while the first one steps)
-                m, fl = warm_model(mech, n, th), warm_model(mech, n, th).fluid
-                step, floor, ratio = interleaved(m.step, lambda: (fl._fwd.execute(), fl._fwd.execute(),
-                                                                  fl._inv.execute(), fl._inv.execute()))
+                m, floor_fn = warm_model(mech, n, th), floor_call(warm_model(mech, n, th).fluid)
+                step, floor, ratio = interleaved(m.step, floor_fn)
                 parts = breakdown(warm_model(mech, n, th))
                 row = dict(mechanism=mech, grid=n, threads=th, step=step, floor=floor, ratio=ratio, parts=parts,
                            points=m.structure.n)
                 if th == 1:
                     row["ffts_in_step"] = ffts_in_step(warm_model(mech, n, th))
-                    row["traffic"] = grid_traffic(warm_model(mech, n, th))
+                    row["traffic"] = floor * interleaved(grid_traffic(warm_model(mech, n, th)), floor_fn)[2]
                 if th == 1 and n <= args.numpy_max:
                     ref = NumpyStep(warm_model(mech, n, th))
                     row["numpy_step"] = best_time(ref.step, min_time=1.0, repeats=3)
@@ -424,7 +441,8 @@ def write(rows, cold, warm, skips=()):
     lines += ["", "## How close a step of this scheme can get to the floor (single thread)", "",
               "With FFTW a black box, the grid passes between the transforms (each stage's rhs, each "
               "Fourier solve) cannot hide inside them. `grid traffic` streams the bytes those passes must "
-              "read and write once, with no stencil and no arithmetic (`grid_traffic`); `point work` is "
+              "read and write once, with no stencil and no arithmetic (`grid_traffic`, timed in turn with the floor "
+              "like the step); `point work` is "
               "the breakdown's stencils, interpolation, forces and spreading. `least step` = floor + point "
               "work + grid traffic, the cost of a step with every pass at memory speed and FFTs as fast as "
               "the floor's; `least, FFTs as in the step` uses the transforms' in-step time instead.", "",
