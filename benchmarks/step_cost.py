@@ -376,7 +376,7 @@ def main():
                 rows.append(row)
                 print(f"{mech:16s} {n:4d}^2 threads={th}: step {step * 1e3:.3f} ms, floor {floor * 1e3:.3f} ms, "
                       f"ratio {ratio:.2f}" + (f", numpy/ours {row['numpy_step'] / step:.1f}"
-                                                     if "numpy_step" in row else ""), flush=True)
+                                              if "numpy_step" in row else ""), flush=True)
     skips = skip_speedups()
     write_skips(skips)
     cold, warm = startup(True), startup(False)
