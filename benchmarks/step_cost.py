@@ -173,23 +173,27 @@ class _TimedPlan:
         self.spent[self.key] += time.thread_time() - t
 
 
-def ffts_in_step(model, seconds=1.0):
-    """Per-step thread time of the step's own transforms, timed where the
-    step calls them (the floor times the same plans back to back, which
-    keeps their arrays in cache). The caller discards the model afterwards."""
+def ffts_in_step(model, floor_fn, seconds=1.0, rounds=7):
+    """(per-step thread time of the step's own transforms, timed where the
+    step calls them; its median ratio to the floor, a batch of floors timed
+    after each batch of steps as in `interleaved`). The floor runs the same
+    plans back to back, which keeps their arrays in cache. The caller
+    discards the model afterwards."""
     fl = model.fluid
     spent = {"fwd": 0.0, "inv": 0.0, "inv_half": 0.0}
     for key in spent:
         attr = "_" + key
         setattr(fl, attr, _TimedPlan(getattr(fl, attr), spent, key))
-    model.step()
-    for key in spent:
-        spent[key] = 0.0
-    steps, t = 0, time.perf_counter()
-    while time.perf_counter() - t < seconds or steps < 10:
-        model.step()
-        steps += 1
-    return sum(spent.values()) / steps
+    n, m = _batch(model.step, seconds / rounds), _batch(floor_fn, seconds / rounds)
+    inside, ratio = [], []
+    for _ in range(rounds):
+        for key in spent:
+            spent[key] = 0.0
+        for _ in range(n):
+            model.step()
+        inside.append(sum(spent.values()) / n)
+        ratio.append(inside[-1] / _per_call(floor_fn, m))
+    return float(np.median(inside)), float(np.median(ratio))
 
 
 class NumpyStep:
@@ -366,7 +370,7 @@ def main():
                 row = dict(mechanism=mech, grid=n, threads=th, step=step, floor=floor, ratio=ratio, parts=parts,
                            points=m.structure.n)
                 if th == 1:
-                    row["ffts_in_step"] = ffts_in_step(warm_model(mech, n, th))
+                    row["ffts_in_step"], row["inside_ratio"] = ffts_in_step(warm_model(mech, n, th), floor_fn)
                     row["traffic"] = floor * interleaved(grid_traffic(warm_model(mech, n, th)), floor_fn)[2]
                 if th == 1 and n <= args.numpy_max:
                     ref = NumpyStep(warm_model(mech, n, th))
@@ -430,13 +434,14 @@ def write(rows, cold, warm, skips=()):
     lines += ["", "## The FFTs inside the step (single thread)", "",
               "The floor runs the plans back to back, so their arrays stay in cache; inside the step the "
               "same transforms follow other work on other arrays. Timed where the step calls them "
-              "(thread time around each `execute`, summed per step):", "",
+              "(thread time around each `execute`, summed per step; inside / floor is the median of per-round "
+              "ratios, a batch of floors timed after each batch of steps):", "",
               "| mechanism | grid | floor (ms) | FFTs inside the step (ms) | inside / floor | "
               "step / FFTs inside |", "|---|---|---|---|---|---|"]
     for r in rows:
         if "ffts_in_step" in r:
             lines.append(f"| {r['mechanism']} | {r['grid']}² | {r['floor'] * 1e3:.3f} | "
-                         f"{r['ffts_in_step'] * 1e3:.3f} | {r['ffts_in_step'] / r['floor']:.2f} | "
+                         f"{r['ffts_in_step'] * 1e3:.3f} | {r['inside_ratio']:.2f} | "
                          f"{r['step'] / r['ffts_in_step']:.2f} |")
     lines += ["", "## How close a step of this scheme can get to the floor (single thread)", "",
               "With FFTW a black box, the grid passes between the transforms (each stage's rhs, each "
@@ -453,7 +458,7 @@ def write(rows, cold, warm, skips=()):
             pw = sum(r["parts"][k] for k in POINT_WORK)
             lines.append(f"| {r['mechanism']} | {r['grid']}² | {r['floor'] * 1e3:.3f} | {pw * 1e3:.3f} | "
                          f"{r['traffic'] * 1e3:.3f} | {(r['floor'] + pw + r['traffic']) / r['floor']:.2f} | "
-                         f"{(r['ffts_in_step'] + pw + r['traffic']) / r['floor']:.2f} | "
+                         f"{r['inside_ratio'] + (pw + r['traffic']) / r['floor']:.2f} | "
                          f"{r['ratio']:.2f} |")
     if skips:
         lines += ["", "## What a scene can skip: speed-up of each skip, side by side", "",
