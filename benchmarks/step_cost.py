@@ -402,6 +402,8 @@ def write(rows, cold, warm, skips=()):
          "numpy_step": ("run", [r.get("numpy_step", np.nan) for r in rows], {"units": "s"}),
          "ffts_in_step": ("run", [r.get("ffts_in_step", np.nan) for r in rows],
                           {"units": "s", "long_name": "the step's own FFTs, timed inside the step"}),
+         "inside_ratio": ("run", [r.get("inside_ratio", np.nan) for r in rows],
+                          {"long_name": "the step's own FFTs / floor, median of the ratios of batches timed in turn"}),
          "traffic": ("run", [r.get("traffic", np.nan) for r in rows],
                      {"units": "s", "long_name": "the grid passes' bytes streamed once"})},
         coords={"mechanism": ("run", [r["mechanism"] for r in rows]), "grid": ("run", [r["grid"] for r in rows]),
