@@ -281,10 +281,10 @@ ADOPTING = ("cropped box", "no advection")   # skips that change the scene (the 
 
 def skip_speedups(grids=(128, 256)):
     """Speed-up of each skip, from step times measured side by side in one
-    process (in turn, `interleaved`, but for the FHN's, a sum of three
-    times): for a skip a scene may take (cropped box, no advection) the
-    default step over the step with it; for an always-on skip the step
-    without it (extra work added back) over the default step."""
+    process, in turn (`interleaved`): for a skip a scene may take (cropped
+    box, no advection) the default step over the step with it; for an
+    always-on skip the step without it (extra work added back) over the
+    default step."""
     out = []
     for mech in ("peristalsis", "neuromechanical"):
         for n in grids:
@@ -299,10 +299,9 @@ def skip_speedups(grids=(128, 256)):
                     speedup[label] = interleaved(*pair)[2]
                 elif how == "fields":
                     speedup[label] = interleaved(lambda: (m.step(), m.pressure(), m.fluid.vorticity()), m.step)[2]
-                elif mech != "neuromechanical":  # what carrying a cable and muscles would add
-                    nm = warm_model("neuromechanical", n, 1)
-                    t_nm, t_own = (best_time(_advancing(x), min_time=0.5) for x in (nm, m))
-                    speedup[label] = (t0 + t_nm - t_own) / t0
+                elif mech != "neuromechanical":  # the step carrying a cable and muscles as well
+                    cable = _advancing(warm_model("neuromechanical", n, 1))
+                    speedup[label] = interleaved(lambda: (m.step(), cable()), m.step)[2]
                 else:
                     speedup[label] = np.nan
             out.append(dict(mechanism=mech, grid=n, step=t0, speedup=speedup))
@@ -374,12 +373,12 @@ def main():
                     row["traffic"] = floor * interleaved(grid_traffic(warm_model(mech, n, th)), floor_fn)[2]
                 if th == 1 and n <= args.numpy_max:
                     ref = NumpyStep(warm_model(mech, n, th))
-                    row["numpy_step"] = best_time(ref.step, min_time=1.0, repeats=3)
+                    row["numpy_step"], _, row["numpy_ratio"] = interleaved(ref.step, m.step, rounds=3)
                 if th == 1:
                     row["alloc_peak"], row["alloc_per_step"] = allocations(lambda: warm_model(mech, n, th))
                 rows.append(row)
                 print(f"{mech:16s} {n:4d}^2 threads={th}: step {step * 1e3:.3f} ms, floor {floor * 1e3:.3f} ms, "
-                      f"ratio {ratio:.2f}" + (f", numpy/ours {row['numpy_step'] / step:.1f}"
+                      f"ratio {ratio:.2f}" + (f", numpy/ours {row['numpy_ratio']:.1f}"
                                               if "numpy_step" in row else ""), flush=True)
     skips = skip_speedups()
     write_skips(skips)
@@ -400,6 +399,8 @@ def write(rows, cold, warm, skips=()):
                    {"long_name": "step / floor, median of the ratios of batches timed in turn"}),
          "parts": (("run", "part"), [[r["parts"][k] for k in names] for r in rows], {"units": "s"}),
          "numpy_step": ("run", [r.get("numpy_step", np.nan) for r in rows], {"units": "s"}),
+         "numpy_ratio": ("run", [r.get("numpy_ratio", np.nan) for r in rows],
+                         {"long_name": "NumPy step / ours, median of the ratios of batches timed in turn"}),
          "ffts_in_step": ("run", [r.get("ffts_in_step", np.nan) for r in rows],
                           {"units": "s", "long_name": "the step's own FFTs, timed inside the step"}),
          "inside_ratio": ("run", [r.get("inside_ratio", np.nan) for r in rows],
@@ -421,7 +422,7 @@ def write(rows, cold, warm, skips=()):
              "| mechanism | grid | threads | points | step (ms) | floor (ms) | step / floor | NumPy step / ours | alloc per step |",
              "|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        npr = f"{r['numpy_step'] / r['step']:.1f}x" if "numpy_step" in r else "–"
+        npr = f"{r['numpy_ratio']:.1f}x" if "numpy_ratio" in r else "–"
         al = f"{r['alloc_per_step']:.0f} B (peak {r['alloc_peak'] / 1024:.0f} KiB)" if "alloc_peak" in r else "–"
         lines.append(f"| {r['mechanism']} | {r['grid']}² | {r['threads']} | {r['points']} | {r['step'] * 1e3:.3f} | "
                      f"{r['floor'] * 1e3:.3f} | {r['ratio']:.2f} | {npr} | {al} |")
