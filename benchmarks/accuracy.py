@@ -216,14 +216,14 @@ def keep_reference(cube, args):
                     f"{args.periods:g} periods from rest, status {status}, {float(c.wall_time) / 60:.0f} min on "
                     f"one core (part `{part}`, job {str(c.job.values)})")
     cmd = f".venv/bin/python benchmarks/accuracy.py --parts {' '.join(FINE)} grid --ref {args.ref} --periods {args.periods:g}"
-    (dest / "README.md").write_text(
+    write_page(dest / "README.md",   # below the marker: the references other benchmarks keep
         "# Reference runs\n\nThe finest runs of the grid ladder (docs/accuracy.md), Wo = 1, f = 1 Hz, "
         "every other setting from benchmarks/scenes/<mechanism>.yaml (the scenes of sweeps/scenes/, with the "
         "neuromechanical k_muscle fixed at 4e3). Made by\n\n"
         f"    {cmd}\n\n(the runs are its jobs under results/bench/accuracy/<part>/jobs/, copied here; parts "
         "`fine` and `fine-impedance` rerun, at the step the current law takes, the points whose run diverged under the old beam law).\n\n"
         + "\n".join(kept) + "\n\nOpen one with `sweepib.io.read(path)`; `sweepib.io.scene_from_dataset(ds)` "
-        "rebuilds its scene.\n")
+        "rebuilds its scene.\n\n", "<!-- delta-references:end -->")
 
 
 FIT_HEAD = ("| mechanism | Wo | Richardson applies | observed order (u_mean, 3 finest) | Richardson u_mean "

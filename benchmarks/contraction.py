@@ -77,6 +77,21 @@ def sweep_law() -> dict:
     return sweep("contraction-law", {n: ("auto",) for n in LAW_GRIDS})
 
 
+REFERENCE = ROOT / "results" / "reference" / "neuromechanical_auto_600_wo1.nc"
+
+
+def keep_reference(law) -> None:
+    """Copy the `auto` ladder's 600^2 run, where it is ok, to results/reference/
+    (kept in git, described in its README): the neuromechanical scene as it
+    runs by default. A clone has the copy, not the jobs folder."""
+    import shutil
+
+    c = law.sel(mechanism="neuromechanical", k_muscle="auto", nx=600)
+    run = OUT / "contraction-law" / "jobs" / f"{str(c.job.values)}.nc"
+    if str(c.status.values) == "ok" and run.exists():
+        shutil.copyfile(run, REFERENCE)
+
+
 # k_muscle for a peak contraction of 0.80 at Wo = 1 (the table this script writes, rounded) on the
 # cropped boxes of the presets (same h as the full box of the same nx), against the fixed 4e3
 AT_TARGET = {128: 5.8e3, 256: 3.3e3}
@@ -177,6 +192,7 @@ def main():
             run_sweep(s, results=OUT, n_jobs=args.jobs)
     wo = io.read(gather(spec_wo, results=OUT))
     law = io.read(gather(spec_law, results=OUT))
+    keep_reference(law)
     pts = points([(io.read(gather(s, results=OUT)), s["set"]["time.periods"]) for s in (spec, spec_fine)],
                  io.read(OUT / "coupling-ladder.nc"))
     lines = ["# Contraction and flow against the muscle stiffness, grid by grid", "",

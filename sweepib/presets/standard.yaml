@@ -7,11 +7,12 @@
 # This does NOT meet a 5 % u_mean budget. Measured u_mean error at Wo = 1
 # (grid ladders, docs/accuracy.md, docs/coupling.md, docs/contraction.md):
 # peristalsis +34 % against the 600^2 reference; neuromechanical (k_muscle
-# auto, 5780 here) 0.808 U over 2 periods against 0.913, 0.896 and 0.858 U
-# at 256^2, 384^2 and 512^2 on the ladder of the same scene, every grid
-# contracting 0.80-0.81 (docs/contraction.md): -5.9 % against 512^2, -10 to
-# -11.5 % against the two between (the ladder is not monotone; its 600^2 run
-# is under way); impedance |du| = 0.0005 U (its net flow is zero within ~0.005 U at
+# auto, 5780 here) 0.808 U over 2 periods against 0.913, 0.896, 0.858 and
+# 0.851 U at 256^2, 384^2, 512^2 and 600^2 on the ladder of the same scene,
+# every grid contracting 0.80-0.81 (docs/contraction.md): -5.1 % against
+# 600^2 (the ladder rises, then falls and settles: 512^2 is within 0.8 % of
+# 600^2; the grid limit is 0.84-0.85 U, so -4 to -5 %); impedance
+# |du| = 0.0005 U (its net flow is zero within ~0.005 U at
 # every grid). Before k_muscle: auto (fixed 4e3) neuromechanical was -43 to
 # -44 % against the 4e3 ladders' limit of 1.20-1.23 U, most of it the
 # contraction changing with the grid (0.78 here, 0.87 at 512^2).
@@ -26,10 +27,10 @@
 # The flow depends on resolving the 0.2 d gap at peak contraction (1.8 cells
 # here, 7.2 at 512^2). What is within 5 % at Wo = 1: peristalsis from 384^2
 # under either coupling (+3.8 % delta, +2.7 % divergence-free);
-# neuromechanical at k_muscle auto: no grid is shown yet (256^2 and 384^2
-# are +6.3 and +4.4 % above 512^2; 600^2 is under way); at the fixed 4e3 only
-# 512^2 was (2-4.5 % below that ladder's limit; 93 min per 2-period run on one
-# core). 256^2 gives peristalsis +21 % at about 10x the cost of this preset.
+# neuromechanical at k_muscle auto: 512^2 (+0.8 % against 600^2; 2.8 h
+# per 2-period run on one core beside another run; 256^2 and 384^2 are
+# +7.2 and +5.3 %); at the fixed 4e3 also only 512^2 was (2-4.5 % below
+# that ladder's limit; 93 min per 2-period run on one core). 256^2 gives peristalsis +21 % at about 10x the cost of this preset.
 # At the extremes no setting is shown within 5 % for neuromechanical: at
 # Wo = 0.3 the 4e3 ladders still rise at 512^2 (divergence-free) and 600^2
 # (delta), at Wo = 16 it scatters per beat. Peristalsis at
