@@ -6,7 +6,7 @@ OLD_TREE is a checkout of the code before the change (``git worktree add
 /tmp/old <commit>``); NEW_TREE defaults to this repository. Each round runs
 one fresh process per tree, alternately, and each process times
 ``Model.step()`` of the peristalsis and neuromechanical scenes at the
-standard grid (128 x 80, cropped box) and at 256², in thread time (median
+standard grid (128 x 80, cropped box), at 256² and at 600², in thread time (median
 of 5 blocks after 30 warm-up steps), so a busy second core or a drifting
 machine weighs on both trees alike. Each tree loads its own
 ``sweeps/scenes/`` (an old tree may not read today's keys), with k_muscle
@@ -25,7 +25,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 GRIDS = {"128x80": {"grid.nx": 128, "grid.ny": 80, "grid.ly": 3.125e-4},
-         "256x256": {"grid.nx": 256, "grid.ny": 256}}
+         "256x256": {"grid.nx": 256, "grid.ny": 256}, "600x600": {"grid.nx": 600, "grid.ny": 600}}
 PINNED = {"neuromechanical": {"mechanism.k_muscle": 4.0e3}}   # the same in every tree
 
 
@@ -44,7 +44,7 @@ def measure(tree: Path) -> dict:
             m = Model(scene)
             for _ in range(30):
                 m.step()
-            steps = 300 if name == "128x80" else 80
+            steps = {"128x80": 300, "256x256": 80}.get(name, 30)
             blocks = []
             for _ in range(5):
                 t = time.thread_time()

@@ -10,20 +10,28 @@ from numba import njit, prange
 
 
 @njit(cache=True, inline="always")
-def _advection_at(u, out, s, j, jp, jm, i, ip, im):
-    ux = u[0, j, i]
-    uy = u[1, j, i]
-    uxe = u[0, j, ip]
-    uxw = u[0, j, im]
-    uyn = u[1, jp, i]
-    uys = u[1, jm, i]
+def _rhs_at(ua, u, out, s, alpha, b, lap, j, jp, jm, i, ip, im):
+    """Both components of out at (j, i): -s (skew advection of ua) + alpha u
+    (+ b times the 5-point sum of u if ``lap``), in the order of operations
+    of adding alpha u + b L u to the advection term."""
+    ux = ua[0, j, i]
+    uy = ua[1, j, i]
+    uxe = ua[0, j, ip]
+    uxw = ua[0, j, im]
+    uyn = ua[1, jp, i]
+    uys = ua[1, jm, i]
     for c in range(2):
-        qe = u[c, j, ip]
-        qw = u[c, j, im]
-        qn = u[c, jp, i]
-        qs = u[c, jm, i]
+        qe = ua[c, j, ip]
+        qw = ua[c, j, im]
+        qn = ua[c, jp, i]
+        qs = ua[c, jm, i]
         adv = ux * (qe - qw) + uy * (qn - qs) + (uxe * qe - uxw * qw) + (uyn * qn - uys * qs)
-        out[c, j, i] = -s * adv
+        v = -s * adv
+        if lap:
+            v += alpha * u[c, j, i] + b * (u[c, j, ip] + u[c, j, im] + u[c, jp, i] + u[c, jm, i] - 4.0 * u[c, j, i])
+        else:
+            v += alpha * u[c, j, i]
+        out[c, j, i] = v
 
 
 def _stage_rhs(ua, u, rho, h, with_advection, alpha, beta, out):
@@ -33,36 +41,40 @@ def _stage_rhs(ua, u, rho, h, with_advection, alpha, beta, out):
     needs only the transform of ``out`` (no stored FFT(u): two fewer
     mode-sized streams per stage, docs/performance.md). ``ua`` may be ``u``;
     ``beta = 0`` skips the Laplacian, ``with_advection = False`` the
-    nonlinear term. The wrap-around columns are done apart from the
+    nonlinear term. With advection, each point's value is made and written
+    once (a second sweep adding alpha u + beta L u cost 7-17 %, docs/
+    performance.md). The wrap-around columns are done apart from the
     interior, so the interior loops have no index tests.
     """
     ny, nx = u.shape[1], u.shape[2]
     s = rho * 0.25 / h  # 1/2 (skew form) * 1/(2h) (central difference)
     b = beta / (h * h)
+    lap = b != 0.0
     for j in prange(ny):
         jp = j + 1 if j < ny - 1 else 0
         jm = j - 1 if j > 0 else ny - 1
         if with_advection:
-            _advection_at(ua, out, s, j, jp, jm, 0, 1, nx - 1)
-            for i in range(1, nx - 1):
-                _advection_at(ua, out, s, j, jp, jm, i, i + 1, i - 1)
-            _advection_at(ua, out, s, j, jp, jm, nx - 1, 0, nx - 2)
-        else:
-            for c in range(2):
-                for i in range(nx):
-                    out[c, j, i] = 0.0
+            _rhs_at(ua, u, out, s, alpha, b, lap, j, jp, jm, 0, 1, nx - 1)
+            if lap:   # two copies of the interior loop, so neither tests lap per point
+                for i in range(1, nx - 1):
+                    _rhs_at(ua, u, out, s, alpha, b, True, j, jp, jm, i, i + 1, i - 1)
+            else:
+                for i in range(1, nx - 1):
+                    _rhs_at(ua, u, out, s, alpha, b, False, j, jp, jm, i, i + 1, i - 1)
+            _rhs_at(ua, u, out, s, alpha, b, lap, j, jp, jm, nx - 1, 0, nx - 2)
+            continue
         for c in range(2):
-            if b != 0.0:
-                out[c, j, 0] += alpha * u[c, j, 0] + b * (
+            if lap:
+                out[c, j, 0] = alpha * u[c, j, 0] + b * (
                     u[c, j, 1] + u[c, j, nx - 1] + u[c, jp, 0] + u[c, jm, 0] - 4.0 * u[c, j, 0])
                 for i in range(1, nx - 1):
-                    out[c, j, i] += alpha * u[c, j, i] + b * (
+                    out[c, j, i] = alpha * u[c, j, i] + b * (
                         u[c, j, i + 1] + u[c, j, i - 1] + u[c, jp, i] + u[c, jm, i] - 4.0 * u[c, j, i])
-                out[c, j, nx - 1] += alpha * u[c, j, nx - 1] + b * (
+                out[c, j, nx - 1] = alpha * u[c, j, nx - 1] + b * (
                     u[c, j, 0] + u[c, j, nx - 2] + u[c, jp, nx - 1] + u[c, jm, nx - 1] - 4.0 * u[c, j, nx - 1])
-            elif alpha != 0.0:
+            else:
                 for i in range(nx):
-                    out[c, j, i] += alpha * u[c, j, i]
+                    out[c, j, i] = alpha * u[c, j, i]
 
 
 def _spectral_solve(r, gx, gy, b, ig):
