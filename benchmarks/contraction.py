@@ -47,14 +47,19 @@ def only(ks, by_grid) -> list[dict]:
             if set(ks) - set(keep)]
 
 
-def sweep(name="contraction-grid", points=POINTS, periods=2) -> dict:
-    """The (grid, k_muscle) points ``points`` at Wo = 1, ``periods`` periods from rest."""
+CROPPED_LY = 3.125e-4   # the presets' box, 5e-4 x 3.125e-4 m (grid.ny = 5/8 grid.nx, same h)
+
+
+def sweep(name="contraction-grid", points=POINTS, periods=2, wo=1.0, cropped=False) -> dict:
+    """The (grid, k_muscle) points ``points`` at Womersley number ``wo``, ``periods``
+    periods from rest, in the full square box or (``cropped``) the presets' box."""
     ks = sorted({k for v in points.values() for k in v})
+    extra = {"grid.ly": CROPPED_LY} if cropped else {}
     return {"name": name, "scenes": {"mechanism": {"neuromechanical": SCENE}}, "preset": "none",
-            "set": {"outputs.boundary": False, "fluid.wo": 1.0, "time.periods": periods,
-                    "solver.coupling": "divergence_free"},
+            "set": {"outputs.boundary": False, "fluid.wo": wo, "time.periods": periods,
+                    "solver.coupling": "divergence_free", **extra},
             "grid": {"mechanism.k_muscle": ks},
-            "zip": [{"grid.nx": list(points), "grid.ny": list(points)}],
+            "zip": [{"grid.nx": list(points), "grid.ny": [n * 5 // 8 if cropped else n for n in points]}],
             "exclude": only(ks, points)}
 
 
@@ -75,6 +80,15 @@ LAW_GRIDS = (600, 128, 256, 384, 512)
 
 def sweep_law() -> dict:
     return sweep("contraction-law", {n: ("auto",) for n in LAW_GRIDS})
+
+
+# the same at Wo = 0.3 in the presets' cropped box (128 x 80 is `standard`'s grid): does the
+# calibration made at Wo = 1 give a settled ladder there too? 512 x 320 first, the rest beside it
+LAW_WO03_GRIDS = (512, 128, 256, 384)
+
+
+def sweep_law_wo03() -> dict:
+    return sweep("contraction-law-wo03", {n: ("auto",) for n in LAW_WO03_GRIDS}, wo=0.3, cropped=True)
 
 
 REFERENCE = ROOT / "results" / "reference" / "neuromechanical_auto_600_wo1.nc"
@@ -103,7 +117,7 @@ def sweep_wo() -> dict:
     and at each grid's k_muscle for 0.80: does the per-grid calibration carry to other Wo?"""
     ks = sorted({LADDER_K, *AT_TARGET.values()})
     return {"name": "contraction-wo", "scenes": {"mechanism": {"neuromechanical": SCENE}}, "preset": "none",
-            "set": {"outputs.boundary": False, "time.periods": 4, "grid.ly": 3.125e-4,
+            "set": {"outputs.boundary": False, "time.periods": 4, "grid.ly": CROPPED_LY,
                     "solver.coupling": "divergence_free"},
             "grid": {"fluid.wo": list(WO_EXTREMES), "mechanism.k_muscle": ks},
             "zip": [{"grid.nx": list(AT_TARGET), "grid.ny": [n * 5 // 8 for n in AT_TARGET]}],
@@ -160,23 +174,23 @@ def k_law(nx, k) -> tuple[float, float, float]:
     return best[1:]
 
 
-def law_table(cube) -> list[str]:
-    """The `auto` ladder: each grid's k_muscle from the law, its contraction and u_mean (against the
-    finest grid that finished)."""
-    lx = load_scene(SCENE).grid.lx   # the sweep's full box
+def law_table(cube, title) -> list[str]:
+    """The `auto` ladder ``cube``: each grid's k_muscle from the law, its contraction and u_mean
+    (against the finest grid that finished), under the line ``title``."""
+    lx = load_scene(SCENE).grid.lx   # the full box's width: h = lx / nx in both boxes
     runs = {int(n): cube.sel(mechanism="neuromechanical", nx=n, k_muscle="auto") for n in sorted(cube.nx.values)}
     done = [n for n, x in runs.items() if str(x.status.values) == "ok"]
-    lines = ["", "The scene's own k_muscle, `auto` (the law above, to 3 figures, as sweepib applies it), "
-             "2 periods: the Wo = 1 ladder at the requested contraction (sweep `contraction-law`).", "",
+    lines = ["", title, "",
              "| grid | k_muscle | peak contraction per pulse | u_mean | against the finest | wall (s) |",
              "|---|---|---|---|---|---|"]
     for n, x in runs.items():
         k = f"{k_muscle_auto(lx / n):g}"
+        name = f"{n}²" if int(x.ny) == n else f"{n} x {int(x.ny)}"
         if n not in done:
-            lines.append(f"| {n}² | {k} | {x.status.values} | – | – | – |")
+            lines.append(f"| {name} | {k} | {x.status.values} | – | – | – |")
             continue
         rel = float(x.u_mean) / float(runs[done[-1]].u_mean) - 1
-        lines.append(f"| {n}² | {k} | {', '.join(f'{c:.3f}' for c in x.contraction_pulse.values if np.isfinite(c))} "
+        lines.append(f"| {name} | {k} | {', '.join(f'{c:.3f}' for c in x.contraction_pulse.values if np.isfinite(c))} "
                      f"| {float(x.u_mean):.3f} | {'–' if n == done[-1] else fmt(rel, '{:+.1%}')} | {float(x.wall_time):.0f} |")
     return lines
 
@@ -187,8 +201,9 @@ def main():
     ap.add_argument("--analyse-only", action="store_true")
     args = ap.parse_args()
     spec, spec_wo, spec_fine, spec_law = sweep(), sweep_wo(), sweep_fine(), sweep_law()
+    spec_law03 = sweep_law_wo03()
     if not args.analyse_only:
-        for s in (spec_law, spec, spec_wo, spec_fine):
+        for s in (spec_law, spec, spec_wo, spec_fine, spec_law03):
             run_sweep(s, results=OUT, n_jobs=args.jobs)
     wo = io.read(gather(spec_wo, results=OUT))
     law = io.read(gather(spec_law, results=OUT))
@@ -219,7 +234,11 @@ def main():
     if np.isfinite(p):
         lines += ["", f"Fitted law (least squares over the grids with a k_muscle above): k_muscle = "
                   f"{k_inf:.0f} + {amp:.0f} (nx / 256)^-{p:.2f} N/m^3 for the full 5e-4 m box (h = 5e-4 m / nx)."]
-    lines += law_table(law)
+    lines += law_table(law, "The scene's own k_muscle, `auto` (the law above, to 3 figures, as sweepib applies it), "
+                       "2 periods: the Wo = 1 ladder at the requested contraction (sweep `contraction-law`).")
+    lines += law_table(io.read(gather(spec_law03, results=OUT)),
+                       "The same at Wo = 0.3, in the presets' cropped box (sweep `contraction-law-wo03`; "
+                       "128 x 80 is `standard`'s grid).")
     lines += ["", f"Womersley extremes, {spec_wo['set']['time.periods']} periods, cropped box (as the presets): "
               f"the fixed k_muscle = {LADDER_K:g} and each grid's k_muscle for {TARGET:g} at Wo = 1; the last column is "
               "u_mean against the 256 x 160 run of the same kind.", "",
