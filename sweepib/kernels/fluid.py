@@ -42,9 +42,9 @@ def _stage_rhs(ua, u, rho, h, with_advection, alpha, beta, out):
     mode-sized streams per stage, docs/performance.md). ``ua`` may be ``u``;
     ``beta = 0`` skips the Laplacian, ``with_advection = False`` the
     nonlinear term. With advection, each point's value is made and written
-    once (a second sweep adding alpha u + beta L u cost 7-17 %, docs/
-    performance.md). The wrap-around columns are done apart from the
-    interior, so the interior loops have no index tests.
+    once: a second sweep of the row adding alpha u + beta L u made the
+    kernel 8-20 % slower (docs/performance.md). The wrap-around columns are
+    done apart from the interior, so the interior loops have no index tests.
     """
     ny, nx = u.shape[1], u.shape[2]
     s = rho * 0.25 / h  # 1/2 (skew form) * 1/(2h) (central difference)
