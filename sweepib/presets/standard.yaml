@@ -19,8 +19,8 @@
 # At Wo = 0.3: peristalsis +37 % against 600^2; neuromechanical -8.8 % against
 # 256 x 160 with each grid's k_muscle (5800 and 3300, the law's values within
 # 2 %; docs/contraction.md; at 4e3: -49 % against a 512^2 run that is itself
-# not converged; the auto ladder's 2-period means agree within 1 % up to
-# 384 x 240 but its second pulses differ by 8 %, docs/contraction.md).
+# not converged; on the auto ladder, 2 periods, +11 % against 512 x 320,
+# whose contraction 0.50-0.52 is still falling, docs/contraction.md).
 # At Wo = 16 (settled flow, no finer reference): peristalsis
 # 4.19 U on this grid (mean of 12 periods) against 4.35 U on 256 x 160
 # (docs/settling.md); neuromechanical 2.97 U (mean of the last third of 12
