@@ -11,7 +11,7 @@ JOBS   ?= 2
 BACKEND ?= loky
 SCHEDULER ?=
 
-.PHONY: all run test sweep-wo sweep-freq report bench bench-stability bench-step bench-accuracy bench-settling bench-coupling bench-contraction calibrate clean-venv
+.PHONY: all run test sweep-wo sweep-freq report bench bench-stability bench-step bench-accuracy bench-settling bench-coupling bench-contraction bench-wall-offset calibrate clean-venv
 
 all: run
 
@@ -43,7 +43,7 @@ report: $(STAMP)
 	$(BIN)/sweepib report --preset $(PRESET) --jobs $(JOBS) --backend $(BACKEND) $(if $(SCHEDULER),--scheduler $(SCHEDULER))
 
 ## benchmarks (tables in docs/, data in results/bench/)
-bench: bench-stability bench-step bench-accuracy bench-settling bench-coupling bench-contraction
+bench: bench-stability bench-step bench-accuracy bench-settling bench-coupling bench-contraction bench-wall-offset
 
 ## largest stable dt map, fitted law, dt: auto and divergence checks -> docs/stability.md,
 ## and long runs where beams set the step -> docs/stability_long.md
@@ -70,6 +70,11 @@ bench-coupling: $(STAMP)
 ## neuromechanical peak contraction and u_mean against k_muscle, grid by grid -> docs/contraction.md (resumable)
 bench-contraction: $(STAMP)
 	$(BIN)/python benchmarks/contraction.py
+
+## where a wall of points' no-slip surface lies (steady channel flow), and the peristalsis ladders
+## with the walls moved out by it -> docs/wall_offset.md (resumable)
+bench-wall-offset: $(STAMP)
+	$(BIN)/python benchmarks/wall_offset.py --jobs $(JOBS)
 
 ## neuromechanical muscle calibration at Wo = 1, 1 Hz -> docs/calibration.md
 calibrate: $(STAMP)

@@ -54,8 +54,9 @@ class Probe:
         return float((self._UP @ self.tangent).mean() / self.U)
 
     def gap(self) -> np.ndarray:
+        """The hydrodynamic gap: wall points' distance less both walls' offset."""
         st, X = self.model.structure, self.model.X
-        return np.linalg.norm(X[st.heart_top] - X[st.heart_bottom], axis=1) / self.d
+        return (np.linalg.norm(X[st.heart_top] - X[st.heart_bottom], axis=1) - 2 * st.offset) / self.d
 
     def centreline_speed(self) -> float:
         """max |axial velocity| / U on the heart section's centreline."""

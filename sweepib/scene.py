@@ -66,6 +66,11 @@ class FluidSpec:
     advection: bool = field(default=True, metadata=dict(doc="include u.grad u"))
 
 
+# Scene keys added after results were kept, with the default that leaves a
+# scene's digest as it was before the key existed.
+_LATER_KEYS = {("structure", "wall_offset"): 0.0}
+
+
 @dataclass(frozen=True)
 class StructureSpec:
     """Racetrack geometry and elastic constants.
@@ -79,6 +84,8 @@ class StructureSpec:
     r_outer: float = _f(1.0e-4, 0, INF, lo_open=True, doc="outer radius R1 of the bends, m")
     length: float = _f(2.5e-4, 0, INF, lo_open=True, doc="straight tube length L, m")
     ds_factor: float = _f(0.5, 0, 1, lo_open=True, doc="boundary spacing ds / h (ds <= h)")
+    wall_offset: float = _f(0.0, 0, 2, doc="walls placed this many cells h outside the nominal tube, "
+                                            "so its hydrodynamic diameter is d (docs/wall_offset.md)")
     k_target: float = _f(1.0e7, 0, INF, doc="tether stiffness, N/m^3")
     k_spring: float = _f(5.6e-7, 0, INF, doc="wall stretching stiffness, N/m")
     k_beam: float = _f(1.0e-17, 0, INF, doc="wall bending stiffness, N m")
@@ -213,8 +220,14 @@ class Scene:
         return yaml.safe_dump(self.to_dict(), sort_keys=False)
 
     def digest(self) -> str:
-        """Stable hash of the fully resolved scene (identifies results)."""
-        blob = json.dumps(self.to_dict(), sort_keys=True, default=repr)
+        """Stable hash of the fully resolved scene (identifies results). Keys
+        added after results were first kept leave it unchanged at their
+        defaults (``_LATER_KEYS``), so those results keep their identity."""
+        d = self.to_dict()
+        for (section, key), default in _LATER_KEYS.items():
+            if d[section].get(key) == default:
+                del d[section][key]
+        blob = json.dumps(d, sort_keys=True, default=repr)
         return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
     def replace(self, **overrides) -> "Scene":
@@ -351,8 +364,8 @@ def _check_consistency(scene: Scene) -> None:
     if s.r_outer <= s.diameter:
         raise SceneError(f"structure.r_outer: {s.r_outer:g} must exceed structure.diameter "
                          f"({s.diameter:g}) so the inner wall has a positive radius")
-    half_w = s.length / 2 + s.r_outer
-    half_h = s.r_outer + (s.pericardium_gap * s.diameter if scene.pericardium else 0.0)
+    half_w = s.length / 2 + s.r_outer + s.wall_offset * h
+    half_h = s.r_outer + s.wall_offset * h + (s.pericardium_gap * s.diameter if scene.pericardium else 0.0)
     margin = 3 * h
     if half_w + margin > g.lx / 2:
         raise SceneError(f"grid.lx: {g.lx:g} m is too small for the loop (width {2 * half_w:g} m "

@@ -25,6 +25,10 @@ class Structure:
         Initial (rest) positions.
     ds : float, m
         Nominal point spacing (the spreading weight uses it).
+    offset : float, m
+        How far each wall lies outside the nominal tube (``wall_offset`` h):
+        the walls' hydrodynamic surface, about 0.76 h inside the points, is
+        then the nominal one.
     s_heart : (n_h,) float64, m
         Arclength stations of the heart section, 0 .. L.
     heart_bottom, heart_top : (n_h,) int
@@ -41,6 +45,7 @@ class Structure:
 
     X0: np.ndarray
     ds: float
+    offset: float
     s_heart: np.ndarray
     heart_bottom: np.ndarray
     heart_top: np.ndarray
@@ -126,8 +131,9 @@ def racetrack(structure_spec, h: float, pericardium: bool = False) -> Structure:
     """Build the racetrack of a scene's ``structure`` section on grid spacing h."""
     sp = structure_spec
     ds = sp.ds_factor * h
-    L, r1, d = sp.length, sp.r_outer, sp.diameter
-    r2 = r1 - d
+    shift = sp.wall_offset * h
+    L, d = sp.length, sp.diameter
+    r1, r2 = sp.r_outer + shift, sp.r_outer - d - shift
     n_h = int(round(L / ds)) + 1
     x_heart = np.linspace(-0.5 * L, 0.5 * L, n_h)
     outer, _ = _wall(r1, L, x_heart, ds)
@@ -174,6 +180,6 @@ def racetrack(structure_spec, h: float, pericardium: bool = False) -> Structure:
     beams = np.vstack(beams)
     rest = (1 - sp.prestrain) * np.linalg.norm(X0[springs[:, 1]] - X0[springs[:, 0]], axis=1)
     C0 = X0[beams[:, 2]] - 2 * X0[beams[:, 1]] + X0[beams[:, 0]]
-    return Structure(X0=X0, ds=ds, s_heart=x_heart + 0.5 * L, heart_bottom=heart_bottom,
+    return Structure(X0=X0, ds=ds, offset=shift, s_heart=x_heart + 0.5 * L, heart_bottom=heart_bottom,
                      heart_top=heart_top, rigid=rigid, rigid_k=rigid_k, springs=springs,
                      spring_rest=rest, beams=beams, beam_C0=C0, labels=labels)

@@ -103,3 +103,31 @@ def test_interpolation_of_linear_field_is_exact_in_mean():
     U = np.zeros((20, 2))
     interpolate(X, u, -8.0, -8.0, h, U)
     assert np.allclose(U, [3.0, -2.0], atol=1e-14)
+
+
+def test_poiseuille_channel_walls_and_the_offset_the_ladders_use():
+    """Steady channel flow between two held walls of points (benchmarks/wall_offset.py):
+    the interior profile of the direct solve is the exact parabola of curvature
+    -f/mu, the points do not move, the engine run to steady state gives the
+    same walls, and the offset kept in results/bench/wall_offset.nc (which the
+    ladders of docs/wall_offset.md ran at) is what the code measures now (to
+    0.02 h: three of its eight sub-cell positions, whose spread is 0.026 h)."""
+    import sys
+    from pathlib import Path
+
+    import xarray as xr
+    root = Path(__file__).resolve().parents[1]
+    sys.path.insert(0, str(root / "benchmarks"))
+    import wall_offset as wo
+
+    offsets = []
+    for shift in (0.0, 0.25, 0.5):
+        lo, hi, flux, resid, slip = wo.poiseuille(9, shift)
+        assert resid < 1e-9 and slip < 1e-9
+        offsets.append(0.5 * (lo + hi))
+    # the engine's own time stepping, tethers and forcing reach the same steady flow
+    lo_run, hi_run, resid_run, _ = wo.engine_channel(9, 0.25, "delta")
+    lo, hi, *_ = wo.poiseuille(9, 0.25)
+    assert abs(lo_run - lo) < 1e-6 and abs(hi_run - hi) < 1e-6 and resid_run < 1e-8
+    kept = wo.measured_offset(xr.load_dataset(root / "results" / "bench" / "wall_offset.nc"))
+    assert abs(np.mean(offsets) - kept) < 0.02

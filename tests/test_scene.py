@@ -102,3 +102,18 @@ def test_python_api_load_scene_keywords():
     with pytest.raises(sweepib.SceneError, match="mechanism.center"):
         scene_from_dict({"mechanism": {"name": "impedance", "center": 0.02}})
     assert isinstance(Scene(), Scene)
+
+
+def test_kept_results_keep_their_digest():
+    """A key added to the scene later (``structure.wall_offset``) leaves the
+    digest of a scene at its default unchanged, so results kept before it
+    still name their scene. (The reference of 2026-12-17; older references
+    predate other keys, which changed digests before this rule.)"""
+    import xarray as xr
+
+    ref = SCENES.parents[1] / "results" / "reference" / "neuromechanical_auto_600_wo1.nc"
+    with xr.open_dataset(ref) as ds:
+        yaml_text, digest = ds.attrs["scene"], ds.attrs["scene_digest"]
+    sc = scene_from_yaml(yaml_text)
+    assert sc.digest() == digest
+    assert sc.replace(**{"structure.wall_offset": 0.5}).digest() != digest

@@ -19,8 +19,12 @@ def _scene(name, **kw):
     return load_scene(SCENES / f"{name}.yaml", **{**COARSE, **kw})
 
 
-def test_tethered_racetrack_without_driving_stays_at_rest():
+@pytest.mark.parametrize("offset", [0.0, 0.77])
+def test_tethered_racetrack_without_driving_stays_at_rest(offset):
+    """At rest, too, with the walls moved out (``wall_offset``): the gap it
+    reports is the hydrodynamic one, d."""
     sc = sweepib.scene_from_dict({"grid": {"nx": 96, "ny": 96}, "mechanism": {"name": "passive"},
+                                  "structure": {"wall_offset": offset},
                                   "time": {"periods": 0.05}, "solver": {"fft_planner": "FFTW_ESTIMATE"}})
     ds = sweepib.simulate(sc)
     assert ds.attrs["status"] == "ok"

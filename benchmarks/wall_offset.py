@@ -1,0 +1,369 @@
+"""Where an immersed wall's no-slip surface lies, and what placing the walls by it does to the flow.
+
+1. **Poiseuille** (seconds): steady Stokes flow driven by a uniform body force
+   through a periodic channel between two straight walls of points, each held
+   still (u = 0 at the points, the steady state of any tether stiffness),
+   solved directly with the engine's grid symbols and delta stencils. The
+   interior profile is an exact parabola; its zeros are the hydrodynamic
+   walls, which lie ``offset`` cells inside the points. Over sub-cell wall
+   positions, channel widths and both kernels; the divergence-free coupling
+   (whose spreading makes a divergence-free force) by the engine's own run
+   to steady state instead, which for the delta coupling gives the direct
+   solve's walls (tests/test_delta.py).
+2. **Ladders** (hours, resumable): the peristalsis grid ladder of
+   docs/accuracy.md (Wo = 1, f = 1 Hz, 2 periods, delta coupling, dt auto)
+   with ``structure.wall_offset`` set to the measured offset, so the loop's
+   hydrodynamic diameter is d on every grid (sweep `wall-offset-ladder`);
+   768^2 with and without it (`wall-offset-fine`); the Womersley extremes
+   with it (`wall-offset-wo`). Jobs under results/bench/<sweep>/, cubes
+   results/bench/<sweep>.nc; the ladders without the offset are
+   results/bench/accuracy_grid.nc and accuracy_wo.nc.
+
+    .venv/bin/python benchmarks/wall_offset.py [--jobs 2] [--analyse-only]
+
+Writes results/bench/wall_offset.nc (part 1; --analyse-only reads it) and
+docs/wall_offset.md.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from sweepib import io  # noqa: E402
+from sweepib.fluid import FluidSolver  # noqa: E402
+from sweepib.forces import TargetForce  # noqa: E402
+from sweepib.grid import Grid  # noqa: E402
+from sweepib.kernels.forces import net_force  # noqa: E402
+from sweepib.stencil import PointStencil  # noqa: E402
+from sweepib.sweep import gather, run_sweep  # noqa: E402
+from accuracy import last_period, rel_l2  # noqa: E402
+from pages import fmt, write_page  # noqa: E402
+
+OUT = ROOT / "results" / "bench"
+SCENE = str(ROOT / "benchmarks" / "scenes" / "peristalsis.yaml")
+SHIFTS = np.arange(8) / 8          # wall position within a cell, in h
+WIDTHS = (9, 18, 36)               # channel width in cells (9: the tube at 128^2)
+DF_WIDTHS = WIDTHS[:2]            # the engine's run to steady state takes (width)^2 steps
+DS_FACTORS = (0.25, 0.5, 1.0)
+PERIODS = 2
+KERNELS = {"cosine": False, "peskin": True}   # PointStencil(slopes=...): the delta coupling's kernel, and Peskin's
+LADDER = (600, 512, 384, 256, 192, 128)       # longest first: on 2 cores 600^2 runs beside the rest
+FINE = 768   # one grid past the ladders' 600^2, with and without the offset: do they meet?
+# the Womersley extremes of docs/accuracy.md on the grids it has there (Wo = 16: to 512^2)
+WO_LADDER = {0.3: (600, 384, 256, 128), 16.0: (512, 384, 256, 128)}
+
+
+def stokes_operator(grid, mu):
+    """u = A f for the zero-mean part of a periodic force field f (2, ny, nx):
+    the steady discrete Stokes solution with the solver's 5-point Laplacian
+    and central-gradient projection (mean mode 0)."""
+    gx, gy, lamx, lamy = grid.symbols()
+    lam = lamx[None, :] + lamy[:, None]
+    gg = gx[None, :] ** 2 + gy[:, None] ** 2
+    lam[0, 0] = 1.0
+    inv_gg = np.divide(1.0, gg, out=np.zeros_like(gg), where=gg > 0)
+
+    def solve(f):
+        uh = np.fft.rfft2(f, axes=(1, 2)) / (-mu * lam)
+        uh[:, 0, 0] = 0.0
+        q = (gx[None, :] * uh[0] + gy[:, None] * uh[1]) * inv_gg
+        uh[0] -= gx[None, :] * q
+        uh[1] -= gy[:, None] * q
+        return np.fft.irfft2(uh, s=grid.shape, axes=(1, 2))
+    return solve
+
+
+def channel(width, shift, ds_factor, nx=16):
+    """The periodic box (h = 1) and the points of the two walls, ``width``
+    cells apart, the lower one ``shift`` cells above a row of nodes."""
+    h, ny = 1.0, 2 * width
+    grid = Grid(nx, ny, nx * h, ny * h)
+    ds = ds_factor * h
+    m = int(round(nx * h / ds))
+    xs = grid.x0 + (np.arange(m) + 0.25) * ds
+    ya = grid.y0 + (width // 2 + shift) * h
+    X = np.vstack([np.column_stack([xs, np.full(m, ya)]), np.column_stack([xs, np.full(m, ya + width * h)])])
+    return grid, X, ds, ya, ya + width * h
+
+
+def hydrodynamic_walls(grid, u, ya, yb, c):
+    """Zeros y1 < y2 of the parabola u = c (y - y1)(y2 - y) fitted to the
+    x-mean of u (2, ny, nx) more than 3 cells inside the point walls (the
+    kernels reach 2 cells, the curl of the divergence-free spreading one
+    more), the fit's largest residual relative to the peak velocity, and
+    that profile."""
+    h = grid.h
+    _, y = grid.coords()
+    prof = u[0].mean(axis=1)
+    inner = (y > ya + 3 * h) & (y < yb - 3 * h)
+    (p1, p0), *_ = np.linalg.lstsq(np.column_stack([y[inner], np.ones(inner.sum())]),
+                                   prof[inner] + c * y[inner] ** 2, rcond=None)
+    s, q = p1 / c, -p0 / c
+    y1, y2 = s / 2 - np.sqrt(s * s / 4 - q), s / 2 + np.sqrt(s * s / 4 - q)
+    resid = np.abs(prof[inner] - c * (y[inner] - y1) * (y2 - y[inner])).max() / prof.max()
+    return y1, y2, resid, prof
+
+
+def engine_channel(width, shift, coupling="delta", ds_factor=0.5, k=50.0, dt=0.02, tol=1e-9, max_steps=200_000):
+    """The same channel run to steady state by the engine itself: the fluid
+    solver's first-order step (no advection, rho = mu = 1), the walls' points
+    tethered to their places, the body force f = 1 added to the stage's
+    forcing, under either coupling. Returns the two offsets (h), the fit
+    residual and the steps taken."""
+    grid, X0, ds, ya, yb = channel(width, shift, ds_factor)
+    n = len(X0)
+    df = coupling == "divergence_free"
+    fl = FluidSolver(grid, 1.0, 1.0, advection=False, planner="FFTW_ESTIMATE", coupling=coupling)
+    st = PointStencil(grid, n, df)
+    tether = TargetForce(np.arange(n), X0, k)
+    X, F, U = X0.copy(), np.zeros((n, 2)), np.zeros((n, 2))
+
+    def delta_forcing(rhs):
+        st.spread(F, ds / grid.h ** 2, rhs)
+        rhs[0] += 1.0
+
+    def df_forcing(g, fbar):
+        st.curl_spread(F, ds / grid.h ** 3, g)
+        net_force(F, fbar)
+        fbar *= ds / (grid.lx * grid.ly)
+        fbar[0] += 1.0
+    last = np.inf
+    for step in range(1, max_steps + 1):
+        st.at(X)
+        if df:
+            st.curl_interpolate(fl.psi, fl.u_mean, U)
+        else:
+            st.interpolate(fl.u, U)
+        F[...] = 0.0
+        tether.apply(X, F)
+        fl.euler_step(dt, df_forcing if df else delta_forcing)
+        X += dt * U
+        if step % 500 == 0:
+            peak = float(np.abs(fl.u[0]).max())
+            if abs(peak - last) < tol * peak:
+                break
+            last = peak
+    y1, y2, resid, _ = hydrodynamic_walls(grid, fl.u, ya, yb, 0.5)
+    return (y1 - ya) / grid.h, (yb - y2) / grid.h, resid, step
+
+
+def poiseuille(width, shift, ds_factor=0.5, kernel="cosine", nx=16):
+    """Offsets (in h) of the two hydrodynamic walls inside the point walls,
+    from the parabola through the interior, and from the flux (each wall's
+    share of the narrowing). Also the fit residual and the largest velocity
+    left at the points, both relative to the peak velocity."""
+    mu, f = 1.0, 1.0
+    grid, X, ds, ya, yb = channel(width, shift, ds_factor, nx)
+    h, ny = grid.h, grid.ny
+    n = len(X)
+    st = PointStencil(grid, n, KERNELS[kernel]).at(X)
+    A = stokes_operator(grid, mu)
+    w = ds / h ** 2
+    out = np.zeros((n, 2))
+
+    def velocity(F):
+        rhs = np.zeros((2, ny, nx))
+        st.spread(F, w, rhs)
+        return A(rhs)
+    # unknowns: the point forces and the mean velocity; equations: u = 0 at every point, and the
+    # point forces balance the body force (so the mean mode is steady)
+    M = np.zeros((2 * n + 2, 2 * n + 2))
+    for j in range(2 * n):
+        e = np.zeros(2 * n)
+        e[j] = 1.0
+        M[:2 * n, j] = st.interpolate(velocity(e.reshape(n, 2)), out).ravel()
+    M[0:2 * n:2, 2 * n] = M[1:2 * n:2, 2 * n + 1] = 1.0
+    M[2 * n, 0:2 * n:2] = M[2 * n + 1, 1:2 * n:2] = ds
+    r = np.zeros(2 * n + 2)
+    r[2 * n] = -f * grid.lx * grid.ly
+    sol = np.linalg.solve(M, r)
+    u = velocity(sol[:2 * n].reshape(n, 2)) + sol[2 * n:, None, None]
+    y1, y2, resid, prof = hydrodynamic_walls(grid, u, ya, yb, f / (2 * mu))
+    _, y = grid.coords()
+    # flux between the point walls, of the piecewise-linear profile through the nodes
+    flux = np.trapezoid(np.interp(np.linspace(ya, yb, 2001), y, prof), dx=(yb - ya) / 2000)
+    w_flux = (12 * mu * flux / f) ** (1 / 3)
+    slip = np.abs(st.interpolate(u, out)).max() / prof.max()
+    return (y1 - ya) / h, (yb - y2) / h, 0.5 * (width - w_flux), resid, slip
+
+
+def offsets() -> xr.Dataset:
+    """The direct solve over kernels, spacings, widths and positions; the
+    divergence-free coupling (no direct solve here: its spreading makes a
+    divergence-free force) by the engine's run to steady state at ds = h/2."""
+    shape = (len(KERNELS), len(DS_FACTORS), len(WIDTHS), len(SHIFTS))
+    fit, flux, resid, slip = (np.zeros(shape) for _ in range(4))
+    for a, k in enumerate(KERNELS):
+        for b, dsf in enumerate(DS_FACTORS):
+            for c, wd in enumerate(WIDTHS):
+                for e, sh in enumerate(SHIFTS):
+                    lo, hi, fl, res, sl = poiseuille(wd, sh, dsf, k)
+                    fit[a, b, c, e], flux[a, b, c, e], resid[a, b, c, e], slip[a, b, c, e] = \
+                        0.5 * (lo + hi), fl, res, sl
+    df = np.zeros((len(DF_WIDTHS), len(SHIFTS)))
+    df_resid = np.zeros_like(df)
+    for c, wd in enumerate(DF_WIDTHS):
+        for e, sh in enumerate(SHIFTS):
+            lo, hi, df_resid[c, e], _ = engine_channel(wd, sh, "divergence_free")
+            df[c, e] = 0.5 * (lo + hi)
+    dims = ("kernel", "ds_factor", "width", "shift")
+    coords = dict(kernel=list(KERNELS), ds_factor=list(DS_FACTORS), width=list(WIDTHS), shift=SHIFTS)
+    return xr.Dataset({"offset": (dims, fit, {"units": "h", "long_name": "hydrodynamic wall inside the points (parabola)"}),
+                       "offset_flux": (dims, flux, {"units": "h", "long_name": "the same from the flux"}),
+                       "fit_residual": (dims, resid), "point_velocity": (dims, slip),
+                       "offset_divergence_free": (("df_width", "shift"), df, {"units": "h"}),
+                       "fit_residual_divergence_free": (("df_width", "shift"), df_resid)},
+                      coords={**coords, "df_width": list(DF_WIDTHS)})
+
+
+def measured_offset(ds: xr.Dataset) -> float:
+    """The offset the ladder uses: the delta coupling's kernel at ds = h/2, mean
+    over sub-cell positions and widths, to 2 decimals."""
+    return round(float(ds.offset.sel(kernel="cosine", ds_factor=0.5).mean()), 2)
+
+
+def _spec(name, settings, **axes) -> dict:
+    """A peristalsis sweep of the accuracy ladders' settings (docs/accuracy.md) plus ``settings``."""
+    return {"name": name, "scenes": {"mechanism": {"peristalsis": SCENE}}, "preset": "none",
+            "set": {"time.periods": PERIODS, "outputs.boundary": False, "solver.coupling": "delta", **settings},
+            **axes}
+
+
+def sweep(offset: float) -> dict:
+    return _spec("wall-offset-ladder", {"fluid.wo": 1.0, "structure.wall_offset": offset},
+                 zip=[{"grid.nx": list(LADDER), "grid.ny": list(LADDER)}])
+
+
+def sweep_fine(offset: float) -> dict:
+    return _spec("wall-offset-fine", {"fluid.wo": 1.0, "grid.nx": FINE, "grid.ny": FINE},
+                 grid={"structure.wall_offset": [0.0, offset]})
+
+
+def sweep_wo(offset: float) -> dict:
+    grids = sorted({n for v in WO_LADDER.values() for n in v}, reverse=True)
+    return _spec("wall-offset-wo", {"structure.wall_offset": offset}, grid={"fluid.wo": list(WO_LADDER)},
+                 zip=[{"grid.nx": grids, "grid.ny": grids}],
+                 exclude=[{"wo": [w], "nx": [n for n in grids if n not in v]} for w, v in WO_LADDER.items()])
+
+
+def ladder_rows(with_offset, without, grids):
+    """(nx, cells across d, then u_mean, its error and the u(t) error of the
+    last period against the same ladder's finest grid, without and then with
+    the offset, and the wall time with it), one row per grid of ``grids``."""
+    finest = max(grids)
+    ref, sel = {}, {}
+    for key, c in (("0", without), ("d", with_offset)):
+        f, sel[key] = c.sel(nx=finest), last_period(c, PERIODS)
+        ref[key] = (float(f.u_mean), f.u_section.values[sel[key]]) if str(f.status.values).startswith("ok") else (np.nan, None)
+    rows = []
+    for n in sorted(grids):
+        row = [n, 3.5e-5 / (5e-4 / n)]
+        for key, c in (("0", without), ("d", with_offset)):
+            x = c.sel(nx=n)
+            ok = str(x.status.values).startswith("ok") and n != finest
+            u_ref, s_ref = ref[key]
+            row += [float(x.u_mean), float(x.u_mean) / u_ref - 1 if ok else np.nan,
+                    rel_l2(x.u_section.values[sel[key]], s_ref) if ok and s_ref is not None else np.nan]
+        row.append(float(with_offset.sel(nx=n).wall_time))
+        rows.append(row)
+    return rows
+
+
+def ladder_table(rows, lead=""):
+    lines = []
+    for n, cells, u0, e0, s0, u1, e1, s1, wall in rows:
+        lines.append(f"| {lead}{n}² | {cells:.1f} | {fmt(u0, '{:.4f}')} | {fmt(e0, '{:+.1%}')} | {fmt(s0, '{:.3f}')} "
+                     f"| {fmt(u1, '{:.4f}')} | {fmt(e1, '{:+.1%}')} | {fmt(s1, '{:.3f}')} | {fmt(wall, '{:.0f}')} |")
+    return lines
+
+
+HEAD = ["| grid | cells across d | u_mean without | error | error u(t) | u_mean with | error | error u(t) | wall with (s) |",
+        "|---|---|---|---|---|---|---|---|---|"]
+
+
+def fine_rows(fine, ladder, accuracy, delta):
+    """(label, u_mean at 600^2, u_mean at FINE, change, wall at FINE) without and with the offset."""
+    rows = []
+    for label, off, c600 in (("without", 0.0, accuracy), (f"with {delta:.2f} h", delta, ladder)):
+        x = fine.sel(wall_offset=off)
+        ok = str(x.status.values).startswith("ok")
+        u600 = float(c600.sel(nx=max(LADDER)).u_mean)
+        u = float(x.u_mean) if ok else np.nan
+        rows.append((label, u600, u, u / u600 - 1, float(x.wall_time), str(x.status.values)))
+    return rows
+
+
+def page(tab, delta, ladder, accuracy, fine, wo, accuracy_wo):
+    cmd = ".venv/bin/python benchmarks/wall_offset.py --jobs 2"
+    lines = ["# Wall offset: where an immersed wall's no-slip surface lies", "",
+             f"Command: `{cmd}` (tables: `results/bench/wall_offset.nc`; ladder jobs under "
+             "`results/bench/wall-offset-ladder/`, cube `results/bench/wall-offset-ladder.nc`).", "",
+             "## Steady channel flow between two walls of held points", "",
+             "A uniform body force drives steady Stokes flow through a periodic channel between two straight "
+             "walls of points, each held still (u = 0 at the points: the steady state of any tether "
+             "stiffness). The steady problem is solved directly, with the fluid solver's 5-point Laplacian "
+             "and central-gradient projection and the engine's delta stencils. Between the walls the profile "
+             f"is an exact parabola (largest residual {tab.fit_residual.max().values:.0e} of the peak "
+             f"velocity; velocity left at the points {tab.point_velocity.max().values:.0e}). Its zeros are the "
+             "hydrodynamic walls; the table gives how far inside the points they lie, in cells h, over "
+             f"{len(SHIFTS)} wall positions within a cell and channels {', '.join(map(str, WIDTHS))} cells wide.", "",
+             "| kernel | ds / h | offset (parabola), mean | min | max | offset (flux of the node profile), mean |",
+             "|---|---|---|---|---|---|"]
+    for k in tab.kernel.values:
+        for dsf in tab.ds_factor.values:
+            o = tab.offset.sel(kernel=k, ds_factor=dsf)
+            fl = tab.offset_flux.sel(kernel=k, ds_factor=dsf)
+            lines.append(f"| {k} | {dsf:g} | {float(o.mean()):.3f} | {float(o.min()):.3f} | {float(o.max()):.3f} "
+                         f"| {float(fl.mean()):.3f} |")
+    lines += ["", f"`cosine` is the delta coupling's kernel, `peskin` Peskin's 4-point kernel (the divergence-free "
+              "coupling's, here used with plain spreading and interpolation). The offset the ladder and the "
+              f"peristalsis scene use: **{delta:.2f} h** (cosine, ds = h/2, mean over positions and widths).", "",
+              f"## Peristalsis grid ladder with the walls moved out by {delta:.2f} h", "",
+              "Wo = 1, f = 1 Hz, 2 periods from rest, full box, delta coupling, dt auto. `without` is the ladder "
+              "of docs/accuracy.md (`results/bench/accuracy_grid.nc`), `with` the same with "
+              f"`structure.wall_offset: {delta:.2f}`; errors are against each ladder's own 600² run.", "",
+              *HEAD, *ladder_table(ladder_rows(ladder, accuracy, LADDER)),
+              "", f"One grid finer, {FINE}² (sweep `wall-offset-fine`), both ways:", "",
+              f"| walls | u_mean at 600² | u_mean at {FINE}² | change | wall (s) | status |", "|---|---|---|---|---|---|"]
+    for label, u600, u, ch, wall, status in fine_rows(fine, ladder, accuracy, delta):
+        lines.append(f"| {label} | {u600:.4f} | {fmt(u, '{:.4f}')} | {fmt(ch, '{:+.1%}')} | {fmt(wall, '{:.0f}')} | {status} |")
+    for w, grids in WO_LADDER.items():
+        lines += ["", f"Wo = {w:g}, the same against the Womersley ladder of docs/accuracy.md "
+                  "(`results/bench/accuracy_wo.nc`; sweep `wall-offset-wo`):", ""]
+        lines += [*HEAD, *ladder_table(ladder_rows(wo.sel(wo=w), accuracy_wo.sel(wo=w), grids))] \
+            if "time" in wo.dims else ["Not run yet (the sweep runs after `wall-offset-fine`)."]
+    return "\n".join(lines) + "\n\n"
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--jobs", type=int, default=1)
+    ap.add_argument("--analyse-only", action="store_true")
+    args = ap.parse_args()
+    nc = OUT / "wall_offset.nc"
+    if args.analyse_only and nc.exists():
+        tab = xr.load_dataset(nc)
+    else:
+        tab = offsets()
+        tab.to_netcdf(nc)
+    delta = measured_offset(tab)
+    specs = sweep(delta), sweep_fine(delta), sweep_wo(delta)
+    if not args.analyse_only:
+        for s in specs:
+            run_sweep(s, results=OUT, n_jobs=args.jobs)
+    ladder, fine, wo = (io.read(gather(s, results=OUT)).sel(mechanism="peristalsis") for s in specs)
+    accuracy, accuracy_wo = (io.read(OUT / f"accuracy_{p}.nc").sel(mechanism="peristalsis") for p in ("grid", "wo"))
+    out = ROOT / "docs" / "wall_offset.md"
+    write_page(out, page(tab, delta, ladder, accuracy, fine, wo, accuracy_wo), "<!-- wall-offset-tables:end -->")
+    print(out)
+
+
+if __name__ == "__main__":
+    main()
