@@ -128,12 +128,12 @@ def test_wall_offset_moves_every_wall_out_by_the_same_distance():
     a, b = racetrack(sp, h), racetrack(moved, h)
     shift = 0.77 * h
     assert b.offset == shift and a.offset == 0.0
+
+    def radius(X):   # distance from the loop's spine, the segment between the bends' centres
+        xc = np.clip(X[:, 0], -0.5 * sp.length, 0.5 * sp.length)
+        return np.hypot(X[:, 0] - xc, X[:, 1])
     for name, sign in (("outer", 1.0), ("inner", -1.0)):
         P, Q = a.X0[a.labels[name]], b.X0[b.labels[name]]
-        # radial distance from the loop's spine (the segment between the bends' centres)
-        def radius(X):
-            xc = np.clip(X[:, 0], -0.5 * sp.length, 0.5 * sp.length)
-            return np.hypot(X[:, 0] - xc, X[:, 1])
         assert np.allclose(radius(Q), radius(P).mean() + sign * shift)
     gap = b.X0[b.heart_top, 1] - b.X0[b.heart_bottom, 1]
     assert np.allclose(gap - 2 * b.offset, sp.diameter)
