@@ -323,8 +323,17 @@ def page(tab, delta, ladder, accuracy, fine, wo, accuracy_wo):
             lines.append(f"| {k} | {dsf:g} | {float(o.mean()):.3f} | {float(o.min()):.3f} | {float(o.max()):.3f} "
                          f"| {float(fl.mean()):.3f} |")
     lines += ["", f"`cosine` is the delta coupling's kernel, `peskin` Peskin's 4-point kernel (the divergence-free "
-              "coupling's, here used with plain spreading and interpolation). The offset the ladder and the "
-              f"peristalsis scene use: **{delta:.2f} h** (cosine, ds = h/2, mean over positions and widths).", "",
+              "coupling's, here used with plain spreading and interpolation). The offset the ladders use: "
+              f"**{delta:.2f} h** (cosine, ds = h/2, mean over positions and widths).", "",
+              "The divergence-free coupling, by the engine's run to steady state (ds = h/2), by the wall's "
+              "position above a row of nodes:", "",
+              "| width (cells) | " + " | ".join(f"{x:g} h" for x in tab["shift"].values) + " | largest fit residual |",
+              "|---|" + "---|" * tab["shift"].size + "---|"]
+    for wd in tab.df_width.values:
+        o = tab.offset_divergence_free.sel(df_width=wd).values
+        lines.append(f"| {wd} | " + " | ".join(f"{x:.3f}" for x in o)
+                     + f" | {float(tab.fit_residual_divergence_free.sel(df_width=wd).max()):.1e} |")
+    lines += ["",
               f"## Peristalsis grid ladder with the walls moved out by {delta:.2f} h", "",
               "Wo = 1, f = 1 Hz, 2 periods from rest, full box, delta coupling, dt auto. `without` is the ladder "
               "of docs/accuracy.md (`results/bench/accuracy_grid.nc`), `with` the same with "
