@@ -40,6 +40,7 @@ from sweepib import io  # noqa: E402
 from sweepib.fluid import FluidSolver  # noqa: E402
 from sweepib.forces import TargetForce  # noqa: E402
 from sweepib.grid import Grid  # noqa: E402
+from sweepib.kernels.fluid import spectral_solve_reference  # noqa: E402
 from sweepib.kernels.forces import net_force  # noqa: E402
 from sweepib.stencil import PointStencil  # noqa: E402
 from sweepib.sweep import gather, run_sweep  # noqa: E402
@@ -62,20 +63,14 @@ WO_LADDER = {0.3: (600, 384, 256, 128), 16.0: (512, 384, 256, 128)}
 
 def stokes_operator(grid, mu):
     """u = A f for the zero-mean part of a periodic force field f (2, ny, nx):
-    the steady discrete Stokes solution with the solver's 5-point Laplacian
-    and central-gradient projection (mean mode 0)."""
-    gx, gy, lamx, lamy = grid.symbols()
-    lam = lamx[None, :] + lamy[:, None]
-    gg = gx[None, :] ** 2 + gy[:, None] ** 2
-    lam[0, 0] = 1.0
-    inv_gg = np.divide(1.0, gg, out=np.zeros_like(gg), where=gg > 0)
+    the steady discrete Stokes solution, the solver's own solve (5-point
+    Laplacian, central-gradient projection) at gamma = 0, mean mode 0."""
+    symbols = grid.symbols()
 
     def solve(f):
-        uh = np.fft.rfft2(f, axes=(1, 2)) / (-mu * lam)
+        with np.errstate(divide="ignore", invalid="ignore"):   # the mean mode: 0 / 0, set below
+            uh = spectral_solve_reference(np.fft.rfft2(f, axes=(1, 2)), *symbols, 0.0, mu)
         uh[:, 0, 0] = 0.0
-        q = (gx[None, :] * uh[0] + gy[:, None] * uh[1]) * inv_gg
-        uh[0] -= gx[None, :] * q
-        uh[1] -= gy[:, None] * q
         return np.fft.irfft2(uh, s=grid.shape, axes=(1, 2))
     return solve
 
