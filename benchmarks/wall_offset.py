@@ -54,6 +54,8 @@ WIDTHS = (9, 18, 36)               # channel width in cells (9: the tube at 128^
 DF_WIDTHS = WIDTHS[:2]            # the engine's run to steady state takes (width)^2 steps
 DS_FACTORS = (0.25, 0.5, 1.0)
 PERIODS = 2
+# body force on both sides of each wall (the channel and its periodic twin), or inside only (a tube in still fluid)
+DRIVEN = {"both sides": False, "inside": True}
 KERNELS = {"cosine": False, "peskin": True}   # PointStencil(slopes=...): the delta coupling's kernel, and Peskin's
 LADDER = (600, 512, 384, 256, 192, 128)       # longest first: on 2 cores 600^2 runs beside the rest
 FINE = 768   # one grid past the ladders' 600^2, with and without the offset: do they meet?
@@ -75,10 +77,12 @@ def stokes_operator(grid, mu):
     return solve
 
 
-def channel(width, shift, ds_factor, nx=16):
+def channel(width, shift, ds_factor, nx=16, outer=None):
     """The periodic box (h = 1) and the points of the two walls, ``width``
-    cells apart, the lower one ``shift`` cells above a row of nodes."""
-    h, ny = 1.0, 2 * width
+    cells apart, the lower one ``shift`` cells above a row of nodes; the
+    channel outside them (through the periodic boundary) is ``outer`` cells
+    wide (default: ``width``)."""
+    h, ny = 1.0, width + (width if outer is None else outer)
     grid = Grid(nx, ny, nx * h, ny * h)
     ds = ds_factor * h
     m = int(round(nx * h / ds))
@@ -149,22 +153,24 @@ def engine_channel(width, shift, coupling="delta", ds_factor=0.5, k=50.0, dt=0.0
     return (y1 - ya) / grid.h, (yb - y2) / grid.h, resid, step
 
 
-def poiseuille(width, shift, ds_factor=0.5, kernel="cosine", nx=16):
-    """Offsets (in h) of the two hydrodynamic walls inside the point walls,
-    from the parabola through the interior, and from the flux (each wall's
-    share of the narrowing). Also the fit residual and the largest velocity
-    left at the points, both relative to the peak velocity."""
-    mu, f = 1.0, 1.0
-    grid, X, ds, ya, yb = channel(width, shift, ds_factor, nx)
-    h, ny = grid.h, grid.ny
+def steady_channel(width, shift, ds_factor=0.5, kernel="cosine", nx=16, outer=None, mu=1.0, f=1.0,
+                   inner_only=False):
+    """Direct steady solve of the channel: the velocity (2, ny, nx), the
+    stencil of the points, the grid and the point walls' y. The body force f
+    acts everywhere, or (``inner_only``) on the nodes between the walls alone,
+    as in a tube with still fluid outside."""
+    grid, X, ds, ya, yb = channel(width, shift, ds_factor, nx, outer)
+    _, y = grid.coords()
+    body = np.zeros((2,) + grid.shape)
+    body[0] = f * (((y > ya) & (y < yb)) if inner_only else np.ones_like(y))[:, None]
     n = len(X)
     st = PointStencil(grid, n, KERNELS[kernel]).at(X)
     A = stokes_operator(grid, mu)
-    w = ds / h ** 2
+    w = ds / grid.h ** 2
     out = np.zeros((n, 2))
 
-    def velocity(F):
-        rhs = np.zeros((2, ny, nx))
+    def velocity(F, b=0.0):
+        rhs = np.zeros((2,) + grid.shape) + b
         st.spread(F, w, rhs)
         return A(rhs)
     # unknowns: the point forces and the mean velocity; equations: u = 0 at every point, and the
@@ -177,39 +183,55 @@ def poiseuille(width, shift, ds_factor=0.5, kernel="cosine", nx=16):
     M[0:2 * n:2, 2 * n] = M[1:2 * n:2, 2 * n + 1] = 1.0
     M[2 * n, 0:2 * n:2] = M[2 * n + 1, 1:2 * n:2] = ds
     r = np.zeros(2 * n + 2)
-    r[2 * n] = -f * grid.lx * grid.ly
+    r[:2 * n] = -st.interpolate(velocity(np.zeros((n, 2)), body), out).ravel()
+    r[2 * n:] = -body.sum(axis=(1, 2)) * grid.h ** 2
     sol = np.linalg.solve(M, r)
-    u = velocity(sol[:2 * n].reshape(n, 2)) + sol[2 * n:, None, None]
-    y1, y2, resid, prof = hydrodynamic_walls(grid, u, ya, yb, f / (2 * mu))
+    return velocity(sol[:2 * n].reshape(n, 2), body) + sol[2 * n:, None, None], st, grid, ya, yb
+
+
+def flux_offset(grid, u, ya, yb, mu=1.0, f=1.0):
+    """Each wall's share (h) of the narrowing of the channel between the point
+    walls that carries u's flux as plane Poiseuille flow, the flux being that of
+    the piecewise-linear profile through the nodes."""
     _, y = grid.coords()
-    # flux between the point walls, of the piecewise-linear profile through the nodes
+    prof = u[0].mean(axis=1)
     flux = np.trapezoid(np.interp(np.linspace(ya, yb, 2001), y, prof), dx=(yb - ya) / 2000)
-    w_flux = (12 * mu * flux / f) ** (1 / 3)
-    slip = np.abs(st.interpolate(u, out)).max() / prof.max()
-    return (y1 - ya) / h, (yb - y2) / h, 0.5 * (width - w_flux), resid, slip
+    return 0.5 * ((yb - ya) - (12 * mu * flux / f) ** (1 / 3)) / grid.h
+
+
+def poiseuille(width, shift, ds_factor=0.5, kernel="cosine", nx=16, inner_only=False):
+    """Offsets (in h) of the two hydrodynamic walls inside the point walls,
+    from the parabola through the interior, and from the flux (each wall's
+    share of the narrowing). Also the fit residual and the largest velocity
+    left at the points, both relative to the peak velocity."""
+    u, st, grid, ya, yb = steady_channel(width, shift, ds_factor, kernel, nx, inner_only=inner_only)
+    y1, y2, resid, prof = hydrodynamic_walls(grid, u, ya, yb, 0.5)
+    slip = np.abs(st.interpolate(u, np.zeros((len(st.I), 2)))).max() / prof.max()
+    return (y1 - ya) / grid.h, (yb - y2) / grid.h, flux_offset(grid, u, ya, yb), resid, slip
 
 
 def offsets() -> xr.Dataset:
     """The direct solve over kernels, spacings, widths and positions; the
     divergence-free coupling (no direct solve here: its spreading makes a
     divergence-free force) by the engine's run to steady state at ds = h/2."""
-    shape = (len(KERNELS), len(DS_FACTORS), len(WIDTHS), len(SHIFTS))
+    shape = (len(DRIVEN), len(KERNELS), len(DS_FACTORS), len(WIDTHS), len(SHIFTS))
     fit, flux, resid, slip = (np.zeros(shape) for _ in range(4))
-    for a, k in enumerate(KERNELS):
-        for b, dsf in enumerate(DS_FACTORS):
-            for c, wd in enumerate(WIDTHS):
-                for e, sh in enumerate(SHIFTS):
-                    lo, hi, fl, res, sl = poiseuille(wd, sh, dsf, k)
-                    fit[a, b, c, e], flux[a, b, c, e], resid[a, b, c, e], slip[a, b, c, e] = \
-                        0.5 * (lo + hi), fl, res, sl
+    for i, inside in enumerate(DRIVEN.values()):
+        for a, k in enumerate(KERNELS):
+            for b, dsf in enumerate(DS_FACTORS):
+                for c, wd in enumerate(WIDTHS):
+                    for e, sh in enumerate(SHIFTS):
+                        lo, hi, fl, res, sl = poiseuille(wd, sh, dsf, k, inner_only=inside)
+                        fit[i, a, b, c, e], flux[i, a, b, c, e], resid[i, a, b, c, e], slip[i, a, b, c, e] = \
+                            0.5 * (lo + hi), fl, res, sl
     df = np.zeros((len(DF_WIDTHS), len(SHIFTS)))
     df_resid = np.zeros_like(df)
     for c, wd in enumerate(DF_WIDTHS):
         for e, sh in enumerate(SHIFTS):
             lo, hi, df_resid[c, e], _ = engine_channel(wd, sh, "divergence_free")
             df[c, e] = 0.5 * (lo + hi)
-    dims = ("kernel", "ds_factor", "width", "shift")
-    coords = dict(kernel=list(KERNELS), ds_factor=list(DS_FACTORS), width=list(WIDTHS), shift=SHIFTS)
+    dims = ("driven", "kernel", "ds_factor", "width", "shift")
+    coords = dict(driven=list(DRIVEN), kernel=list(KERNELS), ds_factor=list(DS_FACTORS), width=list(WIDTHS), shift=SHIFTS)
     return xr.Dataset({"offset": (dims, fit, {"units": "h", "long_name": "hydrodynamic wall inside the points (parabola)"}),
                        "offset_flux": (dims, flux, {"units": "h", "long_name": "the same from the flux"}),
                        "fit_residual": (dims, resid), "point_velocity": (dims, slip),
@@ -218,10 +240,11 @@ def offsets() -> xr.Dataset:
                       coords={**coords, "df_width": list(DF_WIDTHS)})
 
 
-def measured_offset(ds: xr.Dataset) -> float:
-    """The offset the ladder uses: the delta coupling's kernel at ds = h/2, mean
-    over sub-cell positions and widths, to 2 decimals."""
-    return round(float(ds.offset.sel(kernel="cosine", ds_factor=0.5).mean()), 2)
+def measured_offset(ds: xr.Dataset, driven="both sides") -> float:
+    """The offset the ladders use (flow on both sides of each wall): the delta
+    coupling's kernel at ds = h/2, mean over sub-cell positions and widths, to
+    2 decimals. ``driven="inside"``: the same with still fluid outside."""
+    return round(float(ds.offset.sel(driven=driven, kernel="cosine", ds_factor=0.5).mean()), 2)
 
 
 def _spec(name, settings, **axes) -> dict:
@@ -234,6 +257,16 @@ def _spec(name, settings, **axes) -> dict:
 def sweep(offset: float) -> dict:
     return _spec("wall-offset-ladder", {"fluid.wo": 1.0, "structure.wall_offset": offset},
                  zip=[{"grid.nx": list(LADDER), "grid.ny": list(LADDER)}])
+
+
+TUBE_LADDER = (600, 512, 384, 256, 192, 128)
+FIT_FROM = 384   # the first-order fit uses the grids from here up
+
+
+def sweep_tube(offset: float) -> dict:
+    """The ladder at the offset of a wall with still fluid on its far side (the tube's case)."""
+    return _spec("wall-offset-tube", {"fluid.wo": 1.0, "structure.wall_offset": offset},
+                 zip=[{"grid.nx": list(TUBE_LADDER), "grid.ny": list(TUBE_LADDER)}])
 
 
 def sweep_fine(offset: float) -> dict:
@@ -295,33 +328,55 @@ def fine_rows(fine, ladder, accuracy, delta):
     return rows
 
 
-def page(tab, delta, ladder, accuracy, fine, wo, accuracy_wo):
+def first_order_fit(ladders):
+    """Least-squares fit of u_mean(nx, offset) = L + (B - a offset) / nx over
+    every finished run with nx >= FIT_FROM of ``ladders`` ({offset: cube}):
+    the grid limit L, the first-order error B / nx of walls at their points,
+    and a / nx per h of offset. B / a is then the offset that removes the
+    first-order error. Returns (L, B, a, largest residual, runs used)."""
+    rows, u = [], []
+    for off, c in ladders.items():
+        for n in c.nx.values:
+            x = c.sel(nx=n)
+            if n >= FIT_FROM and str(x.status.values).startswith("ok"):
+                rows.append([1.0, 1.0 / n, -off / n])
+                u.append(float(x.u_mean))
+    A, u = np.array(rows), np.array(u)
+    coef, *_ = np.linalg.lstsq(A, u, rcond=None)
+    return (*coef, float(np.abs(A @ coef - u).max()), len(u))
+
+
+def page(tab, delta, tube_delta, ladder, accuracy, tube, fine, wo, accuracy_wo):
     cmd = ".venv/bin/python benchmarks/wall_offset.py --jobs 2"
     lines = ["# Wall offset: where an immersed wall's no-slip surface lies", "",
              f"Command: `{cmd}` (tables: `results/bench/wall_offset.nc`; ladder jobs under "
              "`results/bench/wall-offset-ladder/`, cube `results/bench/wall-offset-ladder.nc`).", "",
              "## Steady channel flow between two walls of held points", "",
-             "A uniform body force drives steady Stokes flow through a periodic channel between two straight "
+             "A body force drives steady Stokes flow through a periodic channel between two straight "
              "walls of points, each held still (u = 0 at the points: the steady state of any tether "
-             "stiffness). The steady problem is solved directly, with the fluid solver's 5-point Laplacian "
+             "stiffness). It acts on both sides of each wall (everywhere: the channel and its periodic twin "
+             "outside the walls carry the same flow) or inside only (on the nodes between the walls: a tube "
+             "in still fluid). The steady problem is solved directly, with the fluid solver's 5-point Laplacian "
              "and central-gradient projection and the engine's delta stencils. Between the walls the profile "
              f"is an exact parabola (largest residual {tab.fit_residual.max().values:.0e} of the peak "
              f"velocity; velocity left at the points {tab.point_velocity.max().values:.0e}). Its zeros are the "
              "hydrodynamic walls; the table gives how far inside the points they lie, in cells h, over "
              f"{len(SHIFTS)} wall positions within a cell and channels {', '.join(map(str, WIDTHS))} cells wide.", "",
-             "| kernel | ds / h | offset (parabola), mean | min | max | offset (flux of the node profile), mean |",
-             "|---|---|---|---|---|---|"]
-    for k in tab.kernel.values:
-        for dsf in tab.ds_factor.values:
-            o = tab.offset.sel(kernel=k, ds_factor=dsf)
-            fl = tab.offset_flux.sel(kernel=k, ds_factor=dsf)
-            lines.append(f"| {k} | {dsf:g} | {float(o.mean()):.3f} | {float(o.min()):.3f} | {float(o.max()):.3f} "
-                         f"| {float(fl.mean()):.3f} |")
+             "| body force | kernel | ds / h | offset (parabola), mean | min | max | offset (flux of the node profile), mean |",
+             "|---|---|---|---|---|---|---|"]
+    for dr in tab.driven.values:
+        for k in tab.kernel.values:
+            for dsf in tab.ds_factor.values:
+                o = tab.offset.sel(driven=dr, kernel=k, ds_factor=dsf)
+                fl = tab.offset_flux.sel(driven=dr, kernel=k, ds_factor=dsf)
+                lines.append(f"| {dr} | {k} | {dsf:g} | {float(o.mean()):.3f} | {float(o.min()):.3f} | "
+                             f"{float(o.max()):.3f} | {float(fl.mean()):.3f} |")
     lines += ["", f"`cosine` is the delta coupling's kernel, `peskin` Peskin's 4-point kernel (the divergence-free "
-              "coupling's, here used with plain spreading and interpolation). The offset the ladders use: "
-              f"**{delta:.2f} h** (cosine, ds = h/2, mean over positions and widths).", "",
-              "The divergence-free coupling, by the engine's run to steady state (ds = h/2), by the wall's "
-              "position above a row of nodes:", "",
+              "coupling's, here used with plain spreading and interpolation). The offsets the ladders use "
+              f"(cosine, ds = h/2, mean over positions and widths): **{delta:.2f} h** with flow on both sides, "
+              f"**{tube_delta:.2f} h** inside only.", "",
+              "The divergence-free coupling, by the engine's run to steady state (ds = h/2, body force on both "
+              "sides), by the wall's position above a row of nodes:", "",
               "| width (cells) | " + " | ".join(f"{x:g} h" for x in tab["shift"].values) + " | largest fit residual |",
               "|---|" + "---|" * tab["shift"].size + "---|"]
     for wd in tab.df_width.values:
@@ -334,6 +389,21 @@ def page(tab, delta, ladder, accuracy, fine, wo, accuracy_wo):
               "of docs/accuracy.md (`results/bench/accuracy_grid.nc`), `with` the same with "
               f"`structure.wall_offset: {delta:.2f}`; errors are against each ladder's own 600² run.", "",
               *HEAD, *ladder_table(ladder_rows(ladder, accuracy, LADDER)),
+              "", f"The same at the inside-only offset, {tube_delta:.2f} h (sweep `wall-offset-tube`), against the "
+              "600² run without the offset:", "",
+              "| grid | u_mean | against 600² without |", "|---|---|---|",
+              *[f"| {n}² | {fmt(float(tube.sel(nx=n).u_mean), '{:.4f}')} | "
+                f"{fmt(float(tube.sel(nx=n).u_mean) / float(accuracy.sel(nx=max(LADDER)).u_mean) - 1, '{:+.1%}')} |"
+                for n in sorted(TUBE_LADDER)],
+              ""]
+    L, B, a, resid, used = first_order_fit({0.0: accuracy, delta: ladder, tube_delta: tube})
+    lines += [f"A first-order fit, u_mean = L + (B − a · offset) / nx, over the {used} finished runs of the three "
+              f"ladders from {FIT_FROM}² up: **L = {L:.3f} U**, B = {B:.0f} U, a = {a:.0f} U per h of offset "
+              f"(largest residual {resid:.3f} U). The offset that removes the first-order error, B / a = "
+              f"**{B / a:.2f} h**, against the {tube_delta:.2f} h measured above with still fluid outside. "
+              f"At {FINE}² the fit gives {L + B / FINE:.3f} U without the offset and "
+              f"{L + (B - a * delta) / FINE:.3f} U at {delta:.2f} h; at the tube's offset "
+              f"{L + (B - a * tube_delta) / 512:.3f} and {L + (B - a * tube_delta) / 600:.3f} U at 512² and 600².",
               "", f"One grid finer, {FINE}² (sweep `wall-offset-fine`), both ways:", "",
               f"| walls | u_mean at 600² | u_mean at {FINE}² | change | wall (s) | status |", "|---|---|---|---|---|---|"]
     for label, u600, u, ch, wall, status in fine_rows(fine, ladder, accuracy, delta):
@@ -358,14 +428,16 @@ def main():
         tab = offsets()
         tab.to_netcdf(nc)
     delta = measured_offset(tab)
-    specs = sweep(delta), sweep_fine(delta), sweep_wo(delta)
+    tube_delta = measured_offset(tab, "inside")
+    specs = sweep(delta), sweep_tube(tube_delta), sweep_fine(delta), sweep_wo(delta)
     if not args.analyse_only:
         for s in specs:
             run_sweep(s, results=OUT, n_jobs=args.jobs)
-    ladder, fine, wo = (io.read(gather(s, results=OUT)).sel(mechanism="peristalsis") for s in specs)
+    ladder, tube, fine, wo = (io.read(gather(s, results=OUT)).sel(mechanism="peristalsis") for s in specs)
     accuracy, accuracy_wo = (io.read(OUT / f"accuracy_{p}.nc").sel(mechanism="peristalsis") for p in ("grid", "wo"))
     out = ROOT / "docs" / "wall_offset.md"
-    write_page(out, page(tab, delta, ladder, accuracy, fine, wo, accuracy_wo), "<!-- wall-offset-tables:end -->")
+    write_page(out, page(tab, delta, tube_delta, ladder, accuracy, tube, fine, wo, accuracy_wo),
+               "<!-- wall-offset-tables:end -->")
     print(out)
 
 

@@ -27,9 +27,9 @@ class Structure:
         Nominal point spacing (the spreading weight uses it).
     offset : float, m
         How far each wall lies outside the nominal tube (``wall_offset`` h).
-        A wall's hydrodynamic surface lies 0.77 h inside its points under the
-        delta coupling (docs/wall_offset.md), so at that offset it is the
-        nominal one.
+        A tube wall's hydrodynamic surface lies 0.37 h inside its points under
+        the delta coupling, still fluid outside (docs/wall_offset.md), so at
+        that offset it is the nominal one.
     s_heart : (n_h,) float64, m
         Arclength stations of the heart section, 0 .. L.
     heart_bottom, heart_top : (n_h,) int

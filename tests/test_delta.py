@@ -109,8 +109,8 @@ def test_poiseuille_channel_walls_and_the_offset_the_ladders_use():
     """Steady channel flow between two held walls of points (benchmarks/wall_offset.py):
     the interior profile of the direct solve is the exact parabola of curvature
     -f/mu, the points do not move, the engine run to steady state gives the
-    same walls, and the offset kept in results/bench/wall_offset.nc (which the
-    ladders of docs/wall_offset.md ran at) is what the code measures now (to
+    same walls, and the offsets kept in results/bench/wall_offset.nc (which the
+    ladders of docs/wall_offset.md ran at) are what the code measures now (to
     0.02 h: three of its eight sub-cell positions, whose spread is 0.026 h)."""
     import sys
     from pathlib import Path
@@ -129,5 +129,10 @@ def test_poiseuille_channel_walls_and_the_offset_the_ladders_use():
     lo_run, hi_run, resid_run, _ = wo.engine_channel(9, 0.25, "delta")
     lo, hi, *_ = wo.poiseuille(9, 0.25)
     assert abs(lo_run - lo) < 1e-6 and abs(hi_run - hi) < 1e-6 and resid_run < 1e-8
-    kept = wo.measured_offset(xr.load_dataset(root / "results" / "bench" / "wall_offset.nc"))
-    assert abs(np.mean(offsets) - kept) < 0.02
+    kept = xr.load_dataset(root / "results" / "bench" / "wall_offset.nc")
+    assert abs(np.mean(offsets) - wo.measured_offset(kept)) < 0.02
+    # with still fluid outside the walls the surface lies about half as deep (the
+    # table's mean over widths 9-36 is 0.02 h above the 9-cell channel's)
+    inside = [sum(wo.poiseuille(9, shift, inner_only=True)[:2]) / 2 for shift in (0.0, 0.25, 0.5)]
+    assert abs(np.mean(inside) - wo.measured_offset(kept, "inside")) < 0.03
+    assert np.mean(inside) < 0.6 * np.mean(offsets)
