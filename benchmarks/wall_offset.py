@@ -304,10 +304,10 @@ def ladder_rows(with_offset, without, grids):
     return rows
 
 
-def ladder_table(rows, lead=""):
+def ladder_table(rows):
     lines = []
     for n, cells, u0, e0, s0, u1, e1, s1, wall in rows:
-        lines.append(f"| {lead}{n}² | {cells:.1f} | {fmt(u0, '{:.4f}')} | {fmt(e0, '{:+.1%}')} | {fmt(s0, '{:.3f}')} "
+        lines.append(f"| {n}² | {cells:.1f} | {fmt(u0, '{:.4f}')} | {fmt(e0, '{:+.1%}')} | {fmt(s0, '{:.3f}')} "
                      f"| {fmt(u1, '{:.4f}')} | {fmt(e1, '{:+.1%}')} | {fmt(s1, '{:.3f}')} | {fmt(wall, '{:.0f}')} |")
     return lines
 
@@ -349,8 +349,8 @@ def first_order_fit(ladders):
 def page(tab, delta, tube_delta, ladder, accuracy, tube, fine, wo, accuracy_wo):
     cmd = ".venv/bin/python benchmarks/wall_offset.py --jobs 2"
     lines = ["# Wall offset: where an immersed wall's no-slip surface lies", "",
-             f"Command: `{cmd}` (tables: `results/bench/wall_offset.nc`; ladder jobs under "
-             "`results/bench/wall-offset-ladder/`, cube `results/bench/wall-offset-ladder.nc`).", "",
+             f"Command: `{cmd}` (channel tables: `results/bench/wall_offset.nc`; the ladders' jobs under "
+             "`results/bench/<sweep>/`, cubes `results/bench/<sweep>.nc`).", "",
              "## Steady channel flow between two walls of held points", "",
              "A body force drives steady Stokes flow through a periodic channel between two straight "
              "walls of points, each held still (u = 0 at the points: the steady state of any tether "
