@@ -77,12 +77,11 @@ def stokes_operator(grid, mu):
     return solve
 
 
-def channel(width, shift, ds_factor, nx=16, outer=None):
+def channel(width, shift, ds_factor, nx=16):
     """The periodic box (h = 1) and the points of the two walls, ``width``
     cells apart, the lower one ``shift`` cells above a row of nodes; the
-    channel outside them (through the periodic boundary) is ``outer`` cells
-    wide (default: ``width``)."""
-    h, ny = 1.0, width + (width if outer is None else outer)
+    channel outside them (through the periodic boundary) is as wide."""
+    h, ny = 1.0, 2 * width
     grid = Grid(nx, ny, nx * h, ny * h)
     ds = ds_factor * h
     m = int(round(nx * h / ds))
@@ -153,13 +152,12 @@ def engine_channel(width, shift, coupling="delta", ds_factor=0.5, k=50.0, dt=0.0
     return (y1 - ya) / grid.h, (yb - y2) / grid.h, resid, step
 
 
-def steady_channel(width, shift, ds_factor=0.5, kernel="cosine", nx=16, outer=None, mu=1.0, f=1.0,
-                   inner_only=False):
+def steady_channel(width, shift, ds_factor=0.5, kernel="cosine", nx=16, mu=1.0, f=1.0, inner_only=False):
     """Direct steady solve of the channel: the velocity (2, ny, nx), the
     stencil of the points, the grid and the point walls' y. The body force f
     acts everywhere, or (``inner_only``) on the nodes between the walls alone,
     as in a tube with still fluid outside."""
-    grid, X, ds, ya, yb = channel(width, shift, ds_factor, nx, outer)
+    grid, X, ds, ya, yb = channel(width, shift, ds_factor, nx)
     _, y = grid.coords()
     body = np.zeros((2,) + grid.shape)
     body[0] = f * (((y > ya) & (y < yb)) if inner_only else np.ones_like(y))[:, None]
