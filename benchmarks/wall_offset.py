@@ -109,12 +109,14 @@ def hydrodynamic_walls(grid, u, ya, yb, c):
     return y1, y2, resid, prof
 
 
-def engine_channel(width, shift, coupling="delta", ds_factor=0.5, k=50.0, dt=0.02, tol=1e-9, max_steps=200_000):
+def engine_channel(width, shift, coupling="delta", ds_factor=0.5, k=50.0, dt=0.02, tol=1e-9, max_steps=200_000,
+                   inside=False):
     """The same channel run to steady state by the engine itself: the fluid
     solver's first-order step (no advection, rho = mu = 1), the walls' points
-    tethered to their places, the body force f = 1 added to the stage's
-    forcing, under either coupling. Returns the two offsets (h), the fit
-    residual and the steps taken."""
+    tethered to their places, the body force f = 1 added to each stage's rhs
+    everywhere or (``inside``) on the nodes between the walls alone, under
+    either coupling. Returns the two offsets (h), the fit residual and the
+    steps taken."""
     grid, X0, ds, ya, yb = channel(width, shift, ds_factor)
     n = len(X0)
     df = coupling == "divergence_free"
@@ -122,16 +124,18 @@ def engine_channel(width, shift, coupling="delta", ds_factor=0.5, k=50.0, dt=0.0
     st = PointStencil(grid, n, df)
     tether = TargetForce(np.arange(n), X0, k)
     X, F, U = X0.copy(), np.zeros((n, 2)), np.zeros((n, 2))
+    _, y = grid.coords()
+    body = (((y > ya) & (y < yb)) if inside else np.ones_like(y)).astype(float)[:, None]
 
     def delta_forcing(rhs):
         st.spread(F, ds / grid.h ** 2, rhs)
-        rhs[0] += 1.0
+        rhs[0] += body
 
-    def df_forcing(g, fbar):
+    def df_forcing(g, fbar):   # the body force goes into the stage's rhs (divergence-free: f_x(y))
         st.curl_spread(F, ds / grid.h ** 3, g)
         net_force(F, fbar)
         fbar *= ds / (grid.lx * grid.ly)
-        fbar[0] += 1.0
+        fl._rhs[0] += body
     last = np.inf
     for step in range(1, max_steps + 1):
         st.at(X)
@@ -208,6 +212,29 @@ def poiseuille(width, shift, ds_factor=0.5, kernel="cosine", nx=16, inner_only=F
     return (y1 - ya) / grid.h, (yb - y2) / grid.h, flux_offset(grid, u, ya, yb), resid, slip
 
 
+HEART_GRIDS = (128, 256, 384, 512, 600)   # the neuromechanical ladders' grids (docs/contraction.md)
+
+
+def heart_wall_shifts(n, ly=5e-4):
+    """Where the heart's two walls (y = -r_outer, the lower, and y = -(r_outer - d))
+    sit above a row of nodes, in h, on the n-wide 5e-4 m box of height ly."""
+    h, y0 = 5e-4 / n, -0.5 * ly
+    return tuple(((-y - y0) / h) % 1.0 for y in (1e-4, 1e-4 - 3.5e-5))
+
+
+def heart_walls(width=DF_WIDTHS[-1]):
+    """The divergence-free coupling's offset of each heart wall with still
+    fluid outside (engine run, ``width``-cell channel), at the wall's own
+    place in its cell on each of HEART_GRIDS, full box and the presets'
+    cropped one: (2 boxes, grids, 2 walls) shifts and offsets in h."""
+    from contraction import CROPPED_LY
+    shifts = np.array([[heart_wall_shifts(n, ly) for n in HEART_GRIDS] for ly in (5e-4, CROPPED_LY)])
+    off = np.zeros_like(shifts)
+    for b, c, w in np.ndindex(shifts.shape):
+        off[b, c, w] = engine_channel(width, shifts[b, c, w], "divergence_free", inside=True)[w]
+    return shifts, off
+
+
 def offsets() -> xr.Dataset:
     """The direct solve over kernels, spacings, widths and positions; the
     divergence-free coupling (no direct solve here: its spreading makes a
@@ -222,20 +249,26 @@ def offsets() -> xr.Dataset:
                         lo, hi, fl, res, sl = poiseuille(wd, sh, dsf, k, inner_only=inside)
                         fit[i, a, b, c, e], flux[i, a, b, c, e], resid[i, a, b, c, e], slip[i, a, b, c, e] = \
                             0.5 * (lo + hi), fl, res, sl
-    df = np.zeros((len(DF_WIDTHS), len(SHIFTS)))
-    df_resid = np.zeros_like(df)
-    for c, wd in enumerate(DF_WIDTHS):
-        for e, sh in enumerate(SHIFTS):
-            lo, hi, df_resid[c, e], _ = engine_channel(wd, sh, "divergence_free")
-            df[c, e] = 0.5 * (lo + hi)
+    df = np.zeros((len(DRIVEN), len(DF_WIDTHS), len(SHIFTS), 2))
+    df_resid = np.zeros(df.shape[:3])
+    for i, inside in enumerate(DRIVEN.values()):
+        for c, wd in enumerate(DF_WIDTHS):
+            for e, sh in enumerate(SHIFTS):
+                *df[i, c, e], df_resid[i, c, e], _ = engine_channel(wd, sh, "divergence_free", inside=inside)
     dims = ("driven", "kernel", "ds_factor", "width", "shift")
     coords = dict(driven=list(DRIVEN), kernel=list(KERNELS), ds_factor=list(DS_FACTORS), width=list(WIDTHS), shift=SHIFTS)
-    return xr.Dataset({"offset": (dims, fit, {"units": "h", "long_name": "hydrodynamic wall inside the points (parabola)"}),
-                       "offset_flux": (dims, flux, {"units": "h", "long_name": "the same from the flux"}),
-                       "fit_residual": (dims, resid), "point_velocity": (dims, slip),
-                       "offset_divergence_free": (("df_width", "shift"), df, {"units": "h"}),
-                       "fit_residual_divergence_free": (("df_width", "shift"), df_resid)},
-                      coords={**coords, "df_width": list(DF_WIDTHS)})
+    tab = xr.Dataset({"offset": (dims, fit, {"units": "h", "long_name": "hydrodynamic wall inside the points (parabola)"}),
+                      "offset_flux": (dims, flux, {"units": "h", "long_name": "the same from the flux"}),
+                      "fit_residual": (dims, resid), "point_velocity": (dims, slip),
+                      "offset_divergence_free": (("driven", "df_width", "shift", "wall"), df, {
+                          "units": "h", "long_name": "each wall's offset, the lower wall 'shift' above a node row"}),
+                      "fit_residual_divergence_free": (("driven", "df_width", "shift"), df_resid)},
+                      coords={**coords, "df_width": list(DF_WIDTHS), "wall": ["lower", "upper"]})
+    shifts, off = heart_walls()
+    dims = ("box", "heart_grid", "wall")
+    tab["heart_wall_shift"] = (dims, shifts, {"units": "h", "long_name": "heart wall above a node row"})
+    tab["heart_wall_offset_divergence_free"] = (dims, off, {"units": "h", "long_name": "inside only, engine run"})
+    return tab.assign_coords(box=["full", "cropped"], heart_grid=list(HEART_GRIDS))
 
 
 def measured_offset(ds: xr.Dataset, driven="both sides") -> float:
@@ -373,14 +406,28 @@ def page(tab, delta, tube_delta, ladder, accuracy, tube, fine, wo, accuracy_wo):
               "coupling's, here used with plain spreading and interpolation). The offsets the ladders use "
               f"(cosine, ds = h/2, mean over positions and widths): **{delta:.2f} h** with flow on both sides, "
               f"**{tube_delta:.2f} h** inside only.", "",
-              "The divergence-free coupling, by the engine's run to steady state (ds = h/2, body force on both "
-              "sides), by the wall's position above a row of nodes:", "",
-              "| width (cells) | " + " | ".join(f"{x:g} h" for x in tab["shift"].values) + " | largest fit residual |",
-              "|---|" + "---|" * tab["shift"].size + "---|"]
-    for wd in tab.df_width.values:
-        o = tab.offset_divergence_free.sel(df_width=wd).values
-        lines.append(f"| {wd} | " + " | ".join(f"{x:.3f}" for x in o)
-                     + f" | {float(tab.fit_residual_divergence_free.sel(df_width=wd).max()):.1e} |")
+              "The divergence-free coupling, by the engine's run to steady state (ds = h/2), by the wall's "
+              "position above a row of nodes (the mean of the channel's two walls):", "",
+              "| body force | width (cells) | " + " | ".join(f"{x:g} h" for x in tab["shift"].values)
+              + " | largest fit residual |",
+              "|---|---|" + "---|" * tab["shift"].size + "---|"]
+    for dr in tab.driven.values:
+        for wd in tab.df_width.values:
+            o = tab.offset_divergence_free.sel(driven=dr, df_width=wd).mean("wall").values
+            lines.append(f"| {dr} | {wd} | " + " | ".join(f"{x:.3f}" for x in o)
+                         + f" | {float(tab.fit_residual_divergence_free.sel(driven=dr, df_width=wd).max()):.1e} |")
+    lines += ["", "So under the divergence-free coupling the heart's hydrodynamic diameter depends on where its "
+              "walls fall in their cells, which changes with the grid. Each heart wall's offset at its own place "
+              f"(engine run, still fluid outside, {DF_WIDTHS[-1]}-cell channel; the full 5e-4 m box and the presets' "
+              "cropped one):", "",
+              "| box | grid | bottom wall, above its node row | its offset | top wall, above its node row | "
+              "its offset | hydrodynamic diameter / d |", "|---|---|---|---|---|---|---|"]
+    for b in tab.box.values:
+        for n in tab.heart_grid.values:
+            sh = tab.heart_wall_shift.sel(box=b, heart_grid=n).values
+            off = tab.heart_wall_offset_divergence_free.sel(box=b, heart_grid=n).values
+            lines.append(f"| {b} | {n}² | {sh[0]:.2f} h | {off[0]:.3f} h | {sh[1]:.2f} h | {off[1]:.3f} h | "
+                         f"{1 - off.sum() / (3.5e-5 / (5e-4 / n)):.4f} |")
     lines += ["",
               f"## Peristalsis grid ladder with the walls moved out by {delta:.2f} h", "",
               "Wo = 1, f = 1 Hz, 2 periods from rest, full box, delta coupling, dt auto. `without` is the ladder "
