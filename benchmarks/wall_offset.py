@@ -36,7 +36,7 @@ import xarray as xr
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from sweepib import io  # noqa: E402
+from sweepib import io, load_scene  # noqa: E402
 from sweepib.fluid import FluidSolver  # noqa: E402
 from sweepib.forces import TargetForce  # noqa: E402
 from sweepib.grid import Grid  # noqa: E402
@@ -215,24 +215,23 @@ def poiseuille(width, shift, ds_factor=0.5, kernel="cosine", nx=16, inner_only=F
 HEART_GRIDS = (128, 256, 384, 512, 600)   # the neuromechanical ladders' grids (docs/contraction.md)
 
 
-def heart_wall_shifts(n, ly=5e-4):
-    """Where the heart's two walls (y = -r_outer, the lower, and y = -(r_outer - d))
-    sit above a row of nodes, in h, on the n-wide 5e-4 m box of height ly."""
-    h, y0 = 5e-4 / n, -0.5 * ly
-    return tuple(((-y - y0) / h) % 1.0 for y in (1e-4, 1e-4 - 3.5e-5))
-
-
 def heart_walls(width=DF_WIDTHS[-1]):
     """The divergence-free coupling's offset of each heart wall with still
     fluid outside (engine run, ``width``-cell channel), at the wall's own
-    place in its cell on each of HEART_GRIDS, full box and the presets'
-    cropped one: (2 boxes, grids, 2 walls) shifts and offsets in h."""
+    place in its cell (y = -r_outer, the lower, and -(r_outer - d)) on each
+    of HEART_GRIDS, in the full box and the presets' cropped one: the
+    (2 boxes, grids, 2 walls) shifts above a node row and offsets, in h, and
+    the (2, grids) hydrodynamic diameters over d."""
     from contraction import CROPPED_LY
-    shifts = np.array([[heart_wall_shifts(n, ly) for n in HEART_GRIDS] for ly in (5e-4, CROPPED_LY)])
+    sc = load_scene(SCENE)
+    r, d = sc.structure.r_outer, sc.structure.diameter
+    h = sc.grid.lx / np.array(HEART_GRIDS)
+    shifts = np.stack([np.stack([((y + 0.5 * ly) / h) % 1.0 for y in (-r, d - r)], axis=-1)
+                       for ly in (sc.grid.ly, CROPPED_LY)])
     off = np.zeros_like(shifts)
     for b, c, w in np.ndindex(shifts.shape):
         off[b, c, w] = engine_channel(width, shifts[b, c, w], "divergence_free", inside=True)[w]
-    return shifts, off
+    return shifts, off, 1.0 - off.sum(axis=-1) * h / d
 
 
 def offsets() -> xr.Dataset:
@@ -264,10 +263,11 @@ def offsets() -> xr.Dataset:
                           "units": "h", "long_name": "each wall's offset, the lower wall 'shift' above a node row"}),
                       "fit_residual_divergence_free": (("driven", "df_width", "shift"), df_resid)},
                       coords={**coords, "df_width": list(DF_WIDTHS), "wall": ["lower", "upper"]})
-    shifts, off = heart_walls()
+    shifts, off, diameter = heart_walls()
     dims = ("box", "heart_grid", "wall")
     tab["heart_wall_shift"] = (dims, shifts, {"units": "h", "long_name": "heart wall above a node row"})
     tab["heart_wall_offset_divergence_free"] = (dims, off, {"units": "h", "long_name": "inside only, engine run"})
+    tab["heart_diameter_divergence_free"] = (dims[:2], diameter, {"units": "d", "long_name": "hydrodynamic"})
     return tab.assign_coords(box=["full", "cropped"], heart_grid=list(HEART_GRIDS))
 
 
@@ -427,7 +427,7 @@ def page(tab, delta, tube_delta, ladder, accuracy, tube, fine, wo, accuracy_wo):
             sh = tab.heart_wall_shift.sel(box=b, heart_grid=n).values
             off = tab.heart_wall_offset_divergence_free.sel(box=b, heart_grid=n).values
             lines.append(f"| {b} | {n}² | {sh[0]:.2f} h | {off[0]:.3f} h | {sh[1]:.2f} h | {off[1]:.3f} h | "
-                         f"{1 - off.sum() / (3.5e-5 / (5e-4 / n)):.4f} |")
+                         f"{float(tab.heart_diameter_divergence_free.sel(box=b, heart_grid=n)):.4f} |")
     lines += ["",
               f"## Peristalsis grid ladder with the walls moved out by {delta:.2f} h", "",
               "Wo = 1, f = 1 Hz, 2 periods from rest, full box, delta coupling, dt auto. `without` is the ladder "
