@@ -15,7 +15,7 @@
    with ``structure.wall_offset`` set to the measured offset, so the loop's
    hydrodynamic diameter is d on every grid (sweep `wall-offset-ladder`);
    768^2 with and without it (`wall-offset-fine`); the Womersley extremes
-   with it (`wall-offset-wo`). Jobs under results/bench/<sweep>/, cubes
+   with it (`wall-offset-wo`) and at the tube's offset (`wall-offset-wo-tube`). Jobs under results/bench/<sweep>/, cubes
    results/bench/<sweep>.nc; the ladders without the offset are
    results/bench/accuracy_grid.nc and accuracy_wo.nc.
 
@@ -312,6 +312,15 @@ def sweep_wo(offset: float) -> dict:
                  exclude=[{"wo": [w], "nx": [n for n in grids if n not in v]} for w, v in WO_LADDER.items()])
 
 
+WO_TUBE_GRIDS = (384, 256, 128)
+
+
+def sweep_wo_tube(offset: float) -> dict:
+    """The Womersley extremes at the tube's offset, to 384^2."""
+    return _spec("wall-offset-wo-tube", {"structure.wall_offset": offset}, grid={"fluid.wo": list(WO_LADDER)},
+                 zip=[{"grid.nx": list(WO_TUBE_GRIDS), "grid.ny": list(WO_TUBE_GRIDS)}])
+
+
 def ladder_rows(with_offset, without, grids):
     """(nx, cells across d, then u_mean, its error and the u(t) error of the
     last period against the same ladder's finest grid, without and then with
@@ -377,7 +386,7 @@ def first_order_fit(ladders):
     return (*coef, float(np.abs(A @ coef - u).max()), len(u))
 
 
-def page(tab, delta, tube_delta, ladder, accuracy, tube, fine, wo, accuracy_wo):
+def page(tab, delta, tube_delta, ladder, accuracy, tube, fine, wo, accuracy_wo, wo_tube):
     cmd = ".venv/bin/python benchmarks/wall_offset.py --jobs 2"
     lines = ["# Wall offset: where an immersed wall's no-slip surface lies", "",
              f"Command: `{cmd}` (channel tables: `results/bench/wall_offset.nc`; the ladders' jobs under "
@@ -458,6 +467,15 @@ def page(tab, delta, tube_delta, ladder, accuracy, tube, fine, wo, accuracy_wo):
                   "(`results/bench/accuracy_wo.nc`; sweep `wall-offset-wo`):", ""]
         lines += [*HEAD, *ladder_table(ladder_rows(wo.sel(wo=w), accuracy_wo.sel(wo=w), grids))] \
             if "time" in wo.dims else ["Not run yet (the sweep runs after `wall-offset-fine`)."]
+        finest = accuracy_wo.sel(wo=w, nx=max(grids))
+        lines += ["", f"At the tube's offset, {tube_delta:.2f} h (sweep `wall-offset-wo-tube`), against the "
+                  f"{max(grids)}² run without the offset:", "",
+                  f"| grid | u_mean at {tube_delta:.2f} h | against {max(grids)}² without | u_mean without, same grid |",
+                  "|---|---|---|---|"]
+        for n in sorted(WO_TUBE_GRIDS):
+            u = float(wo_tube.sel(wo=w, nx=n).u_mean)
+            lines.append(f"| {n}² | {fmt(u, '{:.4f}')} | {fmt(u / float(finest.u_mean) - 1, '{:+.1%}')} | "
+                         f"{float(accuracy_wo.sel(wo=w, nx=n).u_mean):.4f} |")
     return "\n".join(lines) + "\n\n"
 
 
@@ -474,14 +492,14 @@ def main():
         tab.to_netcdf(nc)
     delta = measured_offset(tab)
     tube_delta = measured_offset(tab, "inside")
-    specs = sweep(delta), sweep_tube(tube_delta), sweep_fine(delta), sweep_wo(delta)
+    specs = sweep(delta), sweep_tube(tube_delta), sweep_fine(delta), sweep_wo(delta), sweep_wo_tube(tube_delta)
     if not args.analyse_only:
         for s in specs:
             run_sweep(s, results=OUT, n_jobs=args.jobs)
-    ladder, tube, fine, wo = (io.read(gather(s, results=OUT)).sel(mechanism="peristalsis") for s in specs)
+    ladder, tube, fine, wo, wo_tube = (io.read(gather(s, results=OUT)).sel(mechanism="peristalsis") for s in specs)
     accuracy, accuracy_wo = (io.read(OUT / f"accuracy_{p}.nc").sel(mechanism="peristalsis") for p in ("grid", "wo"))
     out = ROOT / "docs" / "wall_offset.md"
-    write_page(out, page(tab, delta, tube_delta, ladder, accuracy, tube, fine, wo, accuracy_wo),
+    write_page(out, page(tab, delta, tube_delta, ladder, accuracy, tube, fine, wo, accuracy_wo, wo_tube),
                "<!-- wall-offset-tables:end -->")
     print(out)
 
