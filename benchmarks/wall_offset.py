@@ -291,7 +291,7 @@ def sweep(offset: float) -> dict:
 
 
 TUBE_LADDER = (600, 512, 384, 256, 192, 128)
-FIT_FROM = 384   # the first-order fit uses the grids from here up
+FITS = ((384, 600), (512, 600), (512, 768))   # grid ranges of the first-order fits
 
 
 def sweep_tube(offset: float) -> dict:
@@ -368,20 +368,24 @@ def fine_rows(fine, ladder, accuracy, delta):
     return rows
 
 
-def first_order_fit(ladders):
+def ladder_points(ladders, fine):
+    """(nx, offset, u_mean) of every finished run of ``ladders`` ({offset:
+    cube over nx}) and of the FINE cube (over wall_offset)."""
+    pts = [(int(n), off, float(c.sel(nx=n).u_mean)) for off, c in ladders.items() for n in c.nx.values
+           if str(c.sel(nx=n).status.values).startswith("ok")]
+    return pts + [(FINE, float(o), float(fine.sel(wall_offset=o).u_mean)) for o in fine.wall_offset.values
+                  if str(fine.sel(wall_offset=o).status.values).startswith("ok")]
+
+
+def first_order_fit(points, lo, hi):
     """Least-squares fit of u_mean(nx, offset) = L + (B - a offset) / nx over
-    every finished run with nx >= FIT_FROM of ``ladders`` ({offset: cube}):
-    the grid limit L, the first-order error B / nx of walls at their points,
-    and a / nx per h of offset. B / a is then the offset that removes the
-    first-order error. Returns (L, B, a, largest residual, runs used)."""
-    rows, u = [], []
-    for off, c in ladders.items():
-        for n in c.nx.values:
-            x = c.sel(nx=n)
-            if n >= FIT_FROM and str(x.status.values).startswith("ok"):
-                rows.append([1.0, 1.0 / n, -off / n])
-                u.append(float(x.u_mean))
-    A, u = np.array(rows), np.array(u)
+    the ``points`` (nx, offset, u_mean) with lo <= nx <= hi: the grid limit
+    L, the first-order error B / nx of walls at their points, and a / nx per
+    h of offset. B / a is then the offset that removes the first-order
+    error. Returns (L, B, a, largest residual, runs used)."""
+    use = [(n, o, u) for n, o, u in points if lo <= n <= hi]
+    A = np.array([[1.0, 1.0 / n, -o / n] for n, o, _ in use])
+    u = np.array([u for *_, u in use])
     coef, *_ = np.linalg.lstsq(A, u, rcond=None)
     return (*coef, float(np.abs(A @ coef - u).max()), len(u))
 
@@ -450,15 +454,19 @@ def page(tab, delta, tube_delta, ladder, accuracy, tube, fine, wo, accuracy_wo, 
                 f"{fmt(float(tube.sel(nx=n).u_mean) / float(accuracy.sel(nx=max(LADDER)).u_mean) - 1, '{:+.1%}')} |"
                 for n in sorted(TUBE_LADDER)],
               ""]
-    L, B, a, resid, used = first_order_fit({0.0: accuracy, delta: ladder, tube_delta: tube})
-    lines += [f"A first-order fit, u_mean = L + (B − a · offset) / nx, over the {used} finished runs of the three "
-              f"ladders from {FIT_FROM}² up: **L = {L:.3f} U**, B = {B:.0f} U, a = {a:.0f} U per h of offset "
-              f"(largest residual {resid:.3f} U). The offset that removes the first-order error, B / a = "
-              f"**{B / a:.2f} h**, against the {tube_delta:.2f} h measured above with still fluid outside. "
-              f"At {FINE}² the fit gives {L + B / FINE:.3f} U without the offset and "
-              f"{L + (B - a * delta) / FINE:.3f} U at {delta:.2f} h; at the tube's offset "
-              f"{L + (B - a * tube_delta) / 512:.3f} and {L + (B - a * tube_delta) / 600:.3f} U at 512² and 600².",
-              "", f"One grid finer, {FINE}² (sweep `wall-offset-fine`), both ways:", "",
+    points = ladder_points({0.0: accuracy, delta: ladder, tube_delta: tube}, fine)
+    measured = {o: u for n, o, u in points if n == FINE}
+    lines += [f"A first-order fit, u_mean = L + (B − a · offset) / nx, over the finished runs of the three "
+              f"ladders and the {FINE}² pair in a range of grids: the grid limit L, and B / a, the offset that "
+              f"would remove the first-order error. The first two fits leave {FINE}² out and predict it:", "",
+              f"| fit over | runs | L (U) | B / a (h) | largest residual (U) | {FINE}², no offset: "
+              f"predicted / measured | {FINE}² at {delta:.2f} h: predicted / measured |", "|---|---|---|---|---|---|---|"]
+    for lo, hi in FITS:
+        L, B, a, resid, used = first_order_fit(points, lo, hi)
+        pred = [f"{L + (B - a * o) / FINE:.3f} / {fmt(measured.get(o), '{:.3f}')}" if hi < FINE else "–"
+                for o in (0.0, delta)]
+        lines.append(f"| {lo}²–{hi}² | {used} | {L:.3f} | {B / a:.2f} | {resid:.3f} | {pred[0]} | {pred[1]} |")
+    lines += ["", f"One grid finer, {FINE}² (sweep `wall-offset-fine`), both ways:", "",
               f"| walls | u_mean at 600² | u_mean at {FINE}² | change | wall (s) | status |", "|---|---|---|---|---|---|"]
     for label, u600, u, ch, wall, status in fine_rows(fine, ladder, accuracy, delta):
         lines.append(f"| {label} | {u600:.4f} | {fmt(u, '{:.4f}')} | {fmt(ch, '{:+.1%}')} | {fmt(wall, '{:.0f}')} | {status} |")

@@ -8,9 +8,9 @@
 # (grid ladders, docs/accuracy.md, docs/coupling.md, docs/contraction.md):
 # peristalsis +34 % against the 600^2 reference (+25 % with the walls moved
 # out by their measured 0.37 h hydrodynamic offset, structure.wall_offset:
-# the error is mostly the gap's resolution; a first-order fit of three ladders
-# puts the grid limit at 2.58 U, 6 % below that reference, and its predictions
-# for runs at 512^2-768^2 held within 1 %, docs/wall_offset.md); neuromechanical (k_muscle
+# the error is mostly the gap's resolution; 768^2 and a first-order fit of
+# three ladders from 512^2 up put the grid limit at 2.71-2.73 U, within 1 % of
+# that reference, docs/wall_offset.md); neuromechanical (k_muscle
 # auto, 5780 here) 0.808 U over 2 periods against 0.913, 0.896, 0.858 and
 # 0.851 U at 256^2, 384^2, 512^2 and 600^2 on the ladder of the same scene,
 # every grid contracting 0.80-0.81 (docs/contraction.md): -5.1 % against

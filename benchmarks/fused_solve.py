@@ -1,0 +1,234 @@
+"""What fusing the Fourier solve into the FFT passes would buy a stage.
+
+A stage of the solver transforms the rhs with FFTW's 2D plan, sweeps the
+whole spectrum once for the solve and projection, and transforms back with
+the 2D plan: the solve is a grid pass of its own between two black boxes
+(docs/performance.md, "How close a step of this scheme can get to the
+floor"). Fused, the 2D transforms are taken apart into 1D ones called from
+compiled code: the rows' real transforms, then for each block of columns
+the forward column transforms, the solve on that block while it is in
+cache and the inverse column transforms, then the rows' inverse real
+transforms. This benchmark times that fused stage against the solver's own
+(``FluidSolver._solve_stage``) and against the stage's share of the floor
+(2 forward + 2 inverse real 2D transforms), side by side in one process,
+and checks that both give the same velocity.
+
+It is a measurement, not an engine path: the solver does not use it.
+
+    .venv/bin/python benchmarks/fused_solve.py            # 256^2, 512^2, 600^2
+    .venv/bin/python benchmarks/fused_solve.py --grids 128
+
+Writes docs/fused_solve.md (tables above the marker) and
+results/bench/fused_solve.nc.
+"""
+from __future__ import annotations
+
+import argparse
+import ctypes
+import glob
+import os
+import sys
+from pathlib import Path
+
+import numba
+import numpy as np
+import pyfftw
+import xarray as xr
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+from pages import write_page  # noqa: E402
+from step_cost import interleaved, warm_model  # noqa: E402
+
+OUT = ROOT / "results" / "bench"
+_P, _I = ctypes.c_size_t, ctypes.c_int
+_MEASURE, _DESTROY_INPUT, _FORWARD, _BACKWARD = 0, 1, -1, 1
+
+
+def _library():
+    """The FFTW that pyFFTW itself loads (its wheel's copy), with the C
+    signatures this benchmark uses; pointers pass as integers."""
+    libs = glob.glob(os.path.join(os.path.dirname(pyfftw.__file__) + ".libs", "libfftw3-*.so*"))
+    lib = ctypes.CDLL(libs[0]) if libs else ctypes.CDLL("libfftw3.so.3")
+    ip = ctypes.POINTER(ctypes.c_int)
+    for name, extra in (("fftw_plan_many_dft_r2c", []), ("fftw_plan_many_dft_c2r", []),
+                        ("fftw_plan_many_dft", [_I])):
+        f = getattr(lib, name)
+        f.restype = _P
+        f.argtypes = [_I, ip, _I, _P, ip, _I, _I, _P, ip, _I, _I, *extra, ctypes.c_uint]
+    for name in ("fftw_execute_dft_r2c", "fftw_execute_dft_c2r", "fftw_execute_dft"):
+        f = getattr(lib, name)
+        f.restype, f.argtypes = None, [_P, _P, _P]
+    lib.fftw_destroy_plan.restype, lib.fftw_destroy_plan.argtypes = None, [_P]
+    return lib
+
+
+LIB = _library()
+_r2c, _c2r, _c2c = LIB.fftw_execute_dft_r2c, LIB.fftw_execute_dft_c2r, LIB.fftw_execute_dft
+
+
+@numba.njit(cache=True)
+def _solve_columns(h, gx, gy, b, ig, k0, k1):
+    """``kernels.fluid._spectral_solve`` on the columns k0 <= i < k1 of the
+    (2, ny, nk) complex spectrum h."""
+    for j in range(h.shape[1]):
+        g2 = gy[j]
+        for i in range(k0, k1):
+            bj, igj, g1 = b[j, i], ig[j, i], gx[i]
+            wx, wy = h[0, j, i], h[1, j, i]
+            proj = (g1 * wx + g2 * wy) * igj
+            h[0, j, i] = bj * wx - g1 * proj
+            h[1, j, i] = bj * wy - g2 * proj
+
+
+@numba.njit   # not cached: it calls FFTW through ctypes pointers
+def _fused_stage(plans, rows, cols, rhs, h, u, gx, gy, b, ig):
+    """rhs (2, ny, nx) -> u: row transforms, then per block of ``cols``
+    columns forward column transforms, solve, inverse column transforms
+    (the last, Nyquist, column on its own plans), then inverse row
+    transforms. plans: r2c, c2r (``rows`` rows each), column forward and
+    inverse (``cols`` columns), the same for one column."""
+    ny, nx, nk = rhs.shape[1], rhs.shape[2], h.shape[2]
+    pr, ph, pu = rhs.ctypes.data, h.ctypes.data, u.ctypes.data
+    for c in range(2):
+        for j in range(0, ny, rows):
+            _r2c(plans[0], pr + 8 * (c * ny + j) * nx, ph + 16 * (c * ny + j) * nk)
+    for k in range(0, nk, cols):
+        last = k == nk - 1
+        for c in range(2):
+            p = ph + 16 * (c * ny * nk + k)
+            _c2c(plans[4] if last else plans[2], p, p)
+        _solve_columns(h, gx, gy, b, ig, k, nk if last else k + cols)
+        for c in range(2):
+            p = ph + 16 * (c * ny * nk + k)
+            _c2c(plans[5] if last else plans[3], p, p)
+    for c in range(2):
+        for j in range(0, ny, rows):
+            _c2r(plans[1], ph + 16 * (c * ny + j) * nk, pu + 8 * (c * ny + j) * nx)
+
+
+def _n(v):
+    return (ctypes.c_int * 1)(v)
+
+
+def _divisor(n, near):
+    """The divisor of n nearest ``near``."""
+    return min((d for d in range(1, n + 1) if n % d == 0), key=lambda d: (abs(d - near), d))
+
+
+class FusedStage:
+    """The fused transform-solve-transform of a FluidSolver's stage, on the
+    solver's own buffers (its rhs in, its u out)."""
+
+    def __init__(self, fluid, rows=8, cols=8):
+        ny, nx = fluid.grid.shape
+        nk = nx // 2 + 1
+        self.fluid = fluid
+        self.rows, self.cols = _divisor(ny, rows), _divisor(nk - 1, cols)
+        rhs, h, u = fluid._rhs, fluid._rhs_hat, fluid.u
+        a = lambda x: x.ctypes.data  # noqa: E731
+        flags = _MEASURE | _DESTROY_INPUT
+        keep = rhs.copy(), u.copy()
+        self.plans = np.array([
+            LIB.fftw_plan_many_dft_r2c(1, _n(nx), self.rows, a(rhs), None, 1, nx, a(h), None, 1, nk, flags),
+            LIB.fftw_plan_many_dft_c2r(1, _n(nx), self.rows, a(h), None, 1, nk, a(u), None, 1, nx, flags),
+            *(LIB.fftw_plan_many_dft(1, _n(ny), m, a(h), None, nk, 1, a(h), None, nk, 1, sign, _MEASURE)
+              for m in (self.cols, 1) for sign in (_FORWARD, _BACKWARD))], dtype=np.uint64)
+        assert self.plans.all(), "FFTW could not make a plan"
+        rhs[...], u[...] = keep       # planning with FFTW_MEASURE overwrites the arrays
+
+    def __call__(self, gamma, delta):
+        fl = self.fluid
+        b, ig = fl.solve_factors(gamma, delta)
+        _fused_stage(self.plans, self.rows, self.cols, fl._rhs, fl._rhs_hat, fl.u, fl.gx, fl.gy, b, ig)
+
+    def close(self):
+        for p in self.plans:
+            LIB.fftw_destroy_plan(int(p))
+
+
+BLOCKS = ((8, 8), (64, 32), (None, 128))   # (rows, columns) per FFTW call; None: all rows
+
+
+def measure(n, rounds=7, min_time=1.5):
+    """One row per block shape at n^2: the fused stage against the solver's
+    own and against the stage's share of the floor, and how far apart their
+    velocities are."""
+    m = warm_model("peristalsis", n, 1)
+    fl = m.fluid
+    gamma, delta = 2.0 * fl.rho / m.dt, fl.mu
+    field = np.random.default_rng(1).standard_normal(fl._rhs.shape)
+
+    def ours():
+        fl._solve_stage(gamma, delta, fl._inv)
+
+    def floor_share():   # the stage's share of the floor: 2 + 2 real 2D transforms
+        fl._fwd.execute()
+        fl._inv.execute()
+
+    fl._rhs[...] = field
+    ours()
+    ref = fl.u.copy()
+    _, t_floor, ours_floor = interleaved(ours, floor_share, min_time, rounds)
+    out = []
+    for rows, cols in BLOCKS:
+        fused = FusedStage(fl, rows or n, cols)
+        fl._rhs[...] = field
+        fused(gamma, delta)
+        err = float(np.abs(fl.u - ref).max() / np.abs(ref).max())
+        if not err < 1e-12:
+            raise AssertionError(f"{n}^2, {rows} / {cols}: the fused stage differs from the solver's by {err:.1e}")
+        t_fused, t_ours, vs_ours = interleaved(lambda: fused(gamma, delta), ours, min_time, rounds)
+        _, _, vs_floor = interleaved(lambda: fused(gamma, delta), floor_share, min_time, rounds)
+        out.append(dict(n=n, rows=fused.rows, cols=fused.cols, err=err, fused_ms=1e3 * t_fused,
+                        ours_ms=1e3 * t_ours, floor_ms=1e3 * t_floor, fused_vs_ours=vs_ours,
+                        fused_vs_floor=vs_floor, ours_vs_floor=ours_floor))
+        fused.close()
+    return out
+
+
+def table(ds):
+    lines = ["| grid | rows / columns per call | max rel. difference | stage now (ms) | fused (ms) | "
+             "fused / now | now / floor share | fused / floor share |",
+             "|---|---|---|---|---|---|---|---|"]
+    for i in ds.case.values:
+        r = ds.sel(case=i)
+        lines.append(f"| {int(r.n)}² | {int(r.rows)} / {int(r.cols)} | {float(r.err):.1e} | {float(r.ours_ms):.3f} | "
+                     f"{float(r.fused_ms):.3f} | {float(r.fused_vs_ours):.2f} | {float(r.ours_vs_floor):.2f} | "
+                     f"{float(r.fused_vs_floor):.2f} |")
+    return "\n".join(lines)
+
+
+def page(ds):
+    return ("# Fusing the Fourier solve into the FFT passes\n\n"
+            "Measured by `benchmarks/fused_solve.py` (single thread, delta coupling, the peristalsis "
+            "benchmark scene). `stage now` is the solver's own transform, solve and inverse transform of one "
+            "stage (`FluidSolver._solve_stage`); `fused` is the same stage with the 2D transforms taken apart "
+            "into FFTW's 1D ones, called from compiled code a block of rows or columns at a time, the solve "
+            "done on each block of columns between its forward and inverse column transforms; `floor share` "
+            "is the 2 + 2 real 2D transforms of a stage (half the step's floor). Ratios are medians over "
+            "rounds of batches timed in turn. `max rel. difference` is the largest difference of the two "
+            "velocities over the largest velocity, from one random rhs.\n\n"
+            + table(ds) + "\n")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--grids", type=int, nargs="+", default=[256, 512, 600])
+    ap.add_argument("--analyse-only", action="store_true")
+    args = ap.parse_args()
+    nc = OUT / "fused_solve.nc"
+    if args.analyse_only:
+        ds = xr.load_dataset(nc)
+    else:
+        rows = [r for n in args.grids for r in measure(n)]
+        ds = xr.Dataset({k: ("case", [r[k] for r in rows]) for k in rows[0]}, coords={"case": range(len(rows))})
+        ds.to_netcdf(nc)
+    print(table(ds))
+    write_page(ROOT / "docs" / "fused_solve.md", page(ds), "<!-- fused-solve:end -->")
+
+
+if __name__ == "__main__":
+    main()
