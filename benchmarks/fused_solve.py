@@ -40,6 +40,7 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from pages import write_page  # noqa: E402
+from sweepib.kernels.fluid import spectral_solve  # noqa: E402
 from step_cost import interleaved, warm_model  # noqa: E402
 
 OUT = ROOT / "results" / "bench"
@@ -69,28 +70,16 @@ LIB = _library()
 _r2c, _c2r, _c2c = LIB.fftw_execute_dft_r2c, LIB.fftw_execute_dft_c2r, LIB.fftw_execute_dft
 
 
-@numba.njit(cache=True)
-def _solve_columns(h, gx, gy, b, ig, k0, k1):
-    """``kernels.fluid._spectral_solve`` on the columns k0 <= i < k1 of the
-    (2, ny, nk) complex spectrum h."""
-    for j in range(h.shape[1]):
-        g2 = gy[j]
-        for i in range(k0, k1):
-            bj, igj, g1 = b[j, i], ig[j, i], gx[i]
-            wx, wy = h[0, j, i], h[1, j, i]
-            proj = (g1 * wx + g2 * wy) * igj
-            h[0, j, i] = bj * wx - g1 * proj
-            h[1, j, i] = bj * wy - g2 * proj
-
-
 @numba.njit   # not cached: it calls FFTW through ctypes pointers
 def _fused_stage(plans, rows, cols, rhs, h, u, gx, gy, b, ig):
     """rhs (2, ny, nx) -> u: row transforms, then per block of ``cols``
-    columns forward column transforms, solve, inverse column transforms
-    (the last, Nyquist, column on its own plans), then inverse row
-    transforms. plans: r2c, c2r (``rows`` rows each), column forward and
-    inverse (``cols`` columns), the same for one column."""
-    ny, nx, nk = rhs.shape[1], rhs.shape[2], h.shape[2]
+    columns forward column transforms, the solver's own solve kernel on
+    those columns, inverse column transforms (the last, Nyquist, column on
+    its own plans), then inverse row transforms. plans: r2c, c2r (``rows``
+    rows each), column forward and inverse (``cols`` columns), the same for
+    one column. h is the (2, ny, nk) spectrum's float view, as the solve
+    kernel takes it."""
+    ny, nx, nk = rhs.shape[1], rhs.shape[2], h.shape[2] // 2
     pr, ph, pu = rhs.ctypes.data, h.ctypes.data, u.ctypes.data
     for c in range(2):
         for j in range(0, ny, rows):
@@ -100,7 +89,8 @@ def _fused_stage(plans, rows, cols, rhs, h, u, gx, gy, b, ig):
         for c in range(2):
             p = ph + 16 * (c * ny * nk + k)
             _c2c(plans[4] if last else plans[2], p, p)
-        _solve_columns(h, gx, gy, b, ig, k, nk if last else k + cols)
+        e = nk if last else k + cols
+        spectral_solve(h[:, :, 2 * k:2 * e], gx[k:e], gy, b[:, k:e], ig[:, k:e])
         for c in range(2):
             p = ph + 16 * (c * ny * nk + k)
             _c2c(plans[5] if last else plans[3], p, p)
@@ -142,7 +132,7 @@ class FusedStage:
     def __call__(self, gamma, delta):
         fl = self.fluid
         b, ig = fl.solve_factors(gamma, delta)
-        _fused_stage(self.plans, self.rows, self.cols, fl._rhs, fl._rhs_hat, fl.u, fl.gx, fl.gy, b, ig)
+        _fused_stage(self.plans, self.rows, self.cols, fl._rhs, fl._rhs_hat_r, fl.u, fl.gx, fl.gy, b, ig)
 
     def close(self):
         for p in self.plans:
