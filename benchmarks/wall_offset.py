@@ -109,12 +109,20 @@ def hydrodynamic_walls(grid, u, ya, yb, c):
     return y1, y2, resid, prof
 
 
+def body_force(grid, ya, yb, inner_only=False):
+    """The channel's body force per unit f, (ny, 1): 1 everywhere, or
+    (``inner_only``) on the nodes between the point walls ya < y < yb alone,
+    as in a tube with still fluid outside."""
+    _, y = grid.coords()
+    return (((y > ya) & (y < yb)) if inner_only else np.ones_like(y)).astype(float)[:, None]
+
+
 def engine_channel(width, shift, coupling="delta", ds_factor=0.5, k=50.0, dt=0.02, tol=1e-9, max_steps=200_000,
-                   inside=False):
+                   inner_only=False):
     """The same channel run to steady state by the engine itself: the fluid
     solver's first-order step (no advection, rho = mu = 1), the walls' points
     tethered to their places, the body force f = 1 added to each stage's rhs
-    everywhere or (``inside``) on the nodes between the walls alone, under
+    (``body_force``) everywhere or between the walls alone, under
     either coupling. Returns the two offsets (h), the fit residual and the
     steps taken."""
     grid, X0, ds, ya, yb = channel(width, shift, ds_factor)
@@ -124,8 +132,7 @@ def engine_channel(width, shift, coupling="delta", ds_factor=0.5, k=50.0, dt=0.0
     st = PointStencil(grid, n, df)
     tether = TargetForce(np.arange(n), X0, k)
     X, F, U = X0.copy(), np.zeros((n, 2)), np.zeros((n, 2))
-    _, y = grid.coords()
-    body = (((y > ya) & (y < yb)) if inside else np.ones_like(y)).astype(float)[:, None]
+    body = body_force(grid, ya, yb, inner_only)
 
     def delta_forcing(rhs):
         st.spread(F, ds / grid.h ** 2, rhs)
@@ -158,13 +165,11 @@ def engine_channel(width, shift, coupling="delta", ds_factor=0.5, k=50.0, dt=0.0
 
 def steady_channel(width, shift, ds_factor=0.5, kernel="cosine", nx=16, mu=1.0, f=1.0, inner_only=False):
     """Direct steady solve of the channel: the velocity (2, ny, nx), the
-    stencil of the points, the grid and the point walls' y. The body force f
-    acts everywhere, or (``inner_only``) on the nodes between the walls alone,
-    as in a tube with still fluid outside."""
+    stencil of the points, the grid and the point walls' y, under the body
+    force f times ``body_force``."""
     grid, X, ds, ya, yb = channel(width, shift, ds_factor, nx)
-    _, y = grid.coords()
     body = np.zeros((2,) + grid.shape)
-    body[0] = f * (((y > ya) & (y < yb)) if inner_only else np.ones_like(y))[:, None]
+    body[0] = f * body_force(grid, ya, yb, inner_only)
     n = len(X)
     st = PointStencil(grid, n, KERNELS[kernel]).at(X)
     A = stokes_operator(grid, mu)
@@ -230,7 +235,7 @@ def heart_walls(width=DF_WIDTHS[-1]):
                        for ly in (sc.grid.ly, CROPPED_LY)])
     off = np.zeros_like(shifts)
     for b, c, w in np.ndindex(shifts.shape):
-        off[b, c, w] = engine_channel(width, shifts[b, c, w], "divergence_free", inside=True)[w]
+        off[b, c, w] = engine_channel(width, shifts[b, c, w], "divergence_free", inner_only=True)[w]
     return shifts, off, 1.0 - off.sum(axis=-1) * h / d
 
 
@@ -253,7 +258,7 @@ def offsets() -> xr.Dataset:
     for i, inside in enumerate(DRIVEN.values()):
         for c, wd in enumerate(DF_WIDTHS):
             for e, sh in enumerate(SHIFTS):
-                *df[i, c, e], df_resid[i, c, e], _ = engine_channel(wd, sh, "divergence_free", inside=inside)
+                *df[i, c, e], df_resid[i, c, e], _ = engine_channel(wd, sh, "divergence_free", inner_only=inside)
     dims = ("driven", "kernel", "ds_factor", "width", "shift")
     coords = dict(driven=list(DRIVEN), kernel=list(KERNELS), ds_factor=list(DS_FACTORS), width=list(WIDTHS), shift=SHIFTS)
     tab = xr.Dataset({"offset": (dims, fit, {"units": "h", "long_name": "hydrodynamic wall inside the points (parabola)"}),

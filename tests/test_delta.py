@@ -137,13 +137,13 @@ def test_poiseuille_channel_walls_and_the_offset_the_ladders_use():
     assert abs(np.mean(inside) - wo.measured_offset(kept, "inside")) < 0.03
     assert np.mean(inside) < 0.6 * np.mean(offsets)
     # the engine run with the body force inside only gives the direct solve's walls too
-    lo_run, hi_run, *_ = wo.engine_channel(9, 0.25, "delta", inside=True)
+    lo_run, hi_run, *_ = wo.engine_channel(9, 0.25, "delta", inner_only=True)
     lo, hi, *_ = wo.poiseuille(9, 0.25, inner_only=True)
     assert abs(lo_run - lo) < 1e-6 and abs(hi_run - hi) < 1e-6
     # divergence-free coupling, still fluid outside: the kept table is what the code measures
     # (wall 0.5 h above a node row, and on one, where the surface is the points')
     df = kept.offset_divergence_free.sel(driven="inside", df_width=9)
     for shift in (0.0, 0.5):
-        lo, hi, *_ = wo.engine_channel(9, shift, "divergence_free", inside=True)
+        lo, hi, *_ = wo.engine_channel(9, shift, "divergence_free", inner_only=True)
         assert np.allclose([lo, hi], df.sel(shift=shift).values, atol=1e-6)
     assert abs(df.sel(shift=0.0)).max() < 1e-6 < 0.2 < float(df.sel(shift=0.5).min())
