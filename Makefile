@@ -11,7 +11,7 @@ JOBS   ?= 2
 BACKEND ?= loky
 SCHEDULER ?=
 
-.PHONY: all run test sweep-wo sweep-freq report bench bench-stability bench-step bench-accuracy bench-settling bench-coupling bench-contraction bench-wall-offset calibrate clean-venv
+.PHONY: all run test sweep-wo sweep-freq report bench bench-stability bench-step bench-accuracy bench-settling bench-coupling bench-contraction bench-wall-offset bench-kernel calibrate clean-venv
 
 all: run
 
@@ -43,7 +43,7 @@ report: $(STAMP)
 	$(BIN)/sweepib report --preset $(PRESET) --jobs $(JOBS) --backend $(BACKEND) $(if $(SCHEDULER),--scheduler $(SCHEDULER))
 
 ## benchmarks (tables in docs/, data in results/bench/)
-bench: bench-stability bench-step bench-accuracy bench-settling bench-coupling bench-contraction bench-wall-offset
+bench: bench-stability bench-step bench-accuracy bench-settling bench-coupling bench-contraction bench-wall-offset bench-kernel
 
 ## largest stable dt map, fitted law, dt: auto and divergence checks -> docs/stability.md,
 ## and long runs where beams set the step -> docs/stability_long.md
@@ -77,6 +77,11 @@ bench-contraction: $(STAMP)
 ## with the walls moved out by it -> docs/wall_offset.md (resumable)
 bench-wall-offset: $(STAMP)
 	$(BIN)/python benchmarks/wall_offset.py --jobs $(JOBS)
+
+## the 3-point delta kernel against the 4-point one: peristalsis grid ladders at Wo 0.3, 1, 16 and the
+## largest stable step of each -> docs/kernel.md (resumable)
+bench-kernel: $(STAMP)
+	$(BIN)/python benchmarks/kernel.py --jobs $(JOBS)
 
 ## neuromechanical muscle calibration at Wo = 1, 1 Hz -> docs/calibration.md
 calibrate: $(STAMP)

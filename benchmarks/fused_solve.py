@@ -11,7 +11,9 @@ cache and the inverse column transforms, then the rows' inverse real
 transforms. This benchmark times that fused stage against the solver's own
 (``FluidSolver._solve_stage``) and against the stage's share of the floor
 (2 forward + 2 inverse real 2D transforms), side by side in one process,
-and checks that both give the same velocity.
+and checks that both give the same velocity. A second table times the
+stage's transforms laid out two other ways (one plan per component, or
+both components packed into one complex field) against the solver's pair.
 
 It is a measurement, not an engine path: the solver does not use it.
 
@@ -179,6 +181,53 @@ def measure(n, rounds=7, min_time=1.5):
     return out
 
 
+def layouts(n, rounds=7, min_time=1.5):
+    """The stage's 2 + 2 real 2D transforms laid out two other ways, each
+    against the solver's batched pair (one plan over both components, its
+    floor share) timed in turn: one plan per component, and both components
+    packed into one complex field (u + i v) with a complex 2D transform each
+    way (the solve would unpack the two spectra from Z(k) and Z(-k))."""
+    fl = warm_model("peristalsis", n, 1).fluid
+    ny, nx = fl.grid.shape
+    flags = ("FFTW_MEASURE", "FFTW_DESTROY_INPUT")
+    rng = np.random.default_rng(2)
+    r, c = pyfftw.empty_aligned((ny, nx), "f8"), pyfftw.empty_aligned((ny, nx // 2 + 1), "c16")
+    z, zh = pyfftw.empty_aligned((ny, nx), "c16"), pyfftw.empty_aligned((ny, nx), "c16")
+    one = [pyfftw.FFTW(r, c, axes=(0, 1), flags=flags), pyfftw.FFTW(c, r, axes=(0, 1), direction="FFTW_BACKWARD",
+                                                                   flags=flags)]
+    packed = [pyfftw.FFTW(z, zh, axes=(0, 1), flags=flags), pyfftw.FFTW(zh, z, axes=(0, 1),
+                                                                       direction="FFTW_BACKWARD", flags=flags)]
+    r[...], z.real[...], z.imag[...] = (rng.standard_normal((ny, nx)) for _ in range(3))
+    fl._rhs[...] = rng.standard_normal(fl._rhs.shape)
+
+    def batched():
+        fl._fwd.execute()
+        fl._inv.execute()
+
+    def split():
+        for _ in range(2):
+            one[0].execute()
+            one[1].execute()
+
+    def packed_pair():
+        packed[0].execute()
+        packed[1].execute()
+
+    _, t_batched, split_ratio = interleaved(split, batched, min_time, rounds)
+    _, _, packed_ratio = interleaved(packed_pair, batched, min_time, rounds)
+    return dict(n=n, batched_ms=1e3 * t_batched, split_vs_batched=split_ratio, packed_vs_batched=packed_ratio)
+
+
+def layout_table(ds):
+    lines = ["| grid | solver's batched pair (ms) | one plan per component / batched | "
+             "packed complex u + i v / batched |", "|---|---|---|---|"]
+    for i in range(ds.sizes["layout_case"]):
+        r = ds.isel(layout_case=i)
+        lines.append(f"| {int(r.layout_n)}² | {float(r.batched_ms):.3f} | {float(r.split_vs_batched):.2f} | "
+                     f"{float(r.packed_vs_batched):.2f} |")
+    return "\n".join(lines)
+
+
 def table(ds):
     lines = ["| grid | rows / columns per call | max rel. difference | stage now (ms) | fused (ms) | "
              "fused / now | now / floor share | fused / floor share |",
@@ -201,7 +250,12 @@ def page(ds):
             "is the 2 + 2 real 2D transforms of a stage (half the step's floor). Ratios are medians over "
             "rounds of batches timed in turn. `max rel. difference` is the largest difference of the two "
             "velocities over the largest velocity, from one random rhs.\n\n"
-            + table(ds) + "\n")
+            + table(ds) + "\n\n"
+            "## The same transforms laid out other ways\n\n"
+            "A stage's forward and inverse transforms of both velocity components (2 + 2 real 2D "
+            "transforms), timed in turn with the solver's own pair of plans, each over both components at "
+            "once: as one real plan per component, and as one complex transform of the packed field u + i v "
+            "each way.\n\n" + layout_table(ds) + "\n")
 
 
 def main():
@@ -214,9 +268,13 @@ def main():
         ds = xr.load_dataset(nc)
     else:
         rows = [r for n in args.grids for r in measure(n)]
+        lay = [layouts(n) for n in args.grids]
         ds = xr.Dataset({k: ("case", [r[k] for r in rows]) for k in rows[0]}, coords={"case": range(len(rows))})
+        for k in lay[0]:
+            ds["layout_n" if k == "n" else k] = ("layout_case", [r[k] for r in lay])
         ds.to_netcdf(nc)
     print(table(ds))
+    print(layout_table(ds))
     write_page(ROOT / "docs" / "fused_solve.md", page(ds), "<!-- fused-solve:end -->")
 
 

@@ -43,9 +43,11 @@ class Model:
         self.mechanism = get_mechanism(scene.mechanism.name)(scene, st)
         self.forces += self.mechanism.forces
         self.divergence_free = scene.solver.coupling == "divergence_free"
+        # the delta coupling's kernel (the divergence-free stencil is Peskin's either way)
+        kernel = "cosine" if self.divergence_free else scene.solver.delta_kernel
         self.k_eff = effective_stiffness(self.forces, self.grid.h, st.ds,
                                          getattr(self.mechanism, "k_muscle", 0.0), self.divergence_free,
-                                         self.mechanism.moves_whole_wall)
+                                         self.mechanism.moves_whole_wall, kernel)
         self.dt, self.steps_per_sample = choose_dt(scene, self.k_eff)
         self.t = 0.0
         self.step_count = 0
@@ -57,8 +59,8 @@ class Model:
         self.F = np.zeros((n, 2))
         self._dX = np.zeros((n, 2))
         self._w = st.ds / self.grid.h ** 2
-        self._at_X = PointStencil(self.grid, n, self.divergence_free)   # of X (and of X_half: _at_half)
-        self._at_half = PointStencil(self.grid, n, self.divergence_free)
+        self._at_X = PointStencil(self.grid, n, self.divergence_free, kernel)   # of X (and of X_half: _at_half)
+        self._at_half = PointStencil(self.grid, n, self.divergence_free, kernel)
         through = self._curl_spread_through if self.divergence_free else self._spread_through
         self._force_half = through(self._at_half)
         self._force_now = through(self._at_X)

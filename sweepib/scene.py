@@ -68,7 +68,7 @@ class FluidSpec:
 
 # Scene keys added after results were kept, with the default that leaves a
 # scene's digest as it was before the key existed.
-_LATER_KEYS = {("structure", "wall_offset"): 0.0}
+_LATER_KEYS = {("structure", "wall_offset"): 0.0, ("solver", "delta_kernel"): "cosine"}
 
 
 @dataclass(frozen=True)
@@ -152,6 +152,10 @@ class SolverSpec:
                            "moved by the curl of an interpolated stream function (continuously "
                            "divergence-free: the lumen keeps its area) with the adjoint spreading; "
                            "docs/coupling.md")
+    delta_kernel: str = _c("cosine", ("cosine", "three_point"),
+                           doc="the delta coupling's kernel: the SPEC's 4-point cosine one or Roma et al.'s "
+                               "3-point one (docs/kernel.md); the divergence-free coupling always uses "
+                               "Peskin's 4-point kernel")
 
 
 @dataclass(frozen=True)

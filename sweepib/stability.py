@@ -51,6 +51,12 @@ A_MUSCLE = 0.45   # an envelope, not a fit: see docs/stability.md
 # delta law gives 3.75e-5 / 2.96e-5; tethers and springs as before:
 # docs/coupling.md). A_BEAM_DF = 14 replaces both beam weights there.
 A_BEAM_DF = 14.0
+# A point's force reaches its own velocity through the kernel's squared
+# weights, (sum phi^2)^2 in 2D: 9/64 for the 4-point kernels (cosine and
+# Peskin's), 1/4 for the 3-point one. Every stiffness weighs that ratio more
+# under the delta coupling's 3-point kernel (docs/kernel.md, the bisection of
+# benchmarks/kernel.py).
+KERNEL_WEIGHT = {"cosine": 1.0, "three_point": 16.0 / 9.0}
 
 
 def stable_dt(rho: float, h: float, k: float) -> float:
@@ -62,7 +68,8 @@ def stable_dt(rho: float, h: float, k: float) -> float:
 
 
 def effective_stiffness(forces, h: float, ds: float, k_muscle: float = 0.0,
-                        divergence_free: bool = False, moving_walls: bool = False) -> float:
+                        divergence_free: bool = False, moving_walls: bool = False,
+                        kernel: str = "cosine") -> float:
     """Effective point stiffness k_eff, N/m^3, of a model's force list.
 
     The stiffest tether (rigid walls, pericardium, moving targets) plus
@@ -73,7 +80,9 @@ def effective_stiffness(forces, h: float, ds: float, k_muscle: float = 0.0,
     over long runs, not short probes), and so do all beams when the
     mechanism moves whole walls (``moving_walls``: the lumen-keeping
     peristaltic wave); under the divergence-free coupling
-    (``divergence_free``) every beam takes ``A_BEAM_DF``.
+    (``divergence_free``) every beam takes ``A_BEAM_DF``. Under the delta
+    coupling the whole is scaled by ``KERNEL_WEIGHT[kernel]`` (the
+    divergence-free coupling's Peskin kernel weighs as the cosine one).
     """
     k_tether, k = 0.0, 0.0
     tethered = np.concatenate([f.idx for f in forces if isinstance(f, TargetForce)] + [np.zeros(0, np.int64)])
@@ -86,7 +95,8 @@ def effective_stiffness(forces, h: float, ds: float, k_muscle: float = 0.0,
             passive = moving_walls or not np.isin(f.triples[:, 1], tethered).all()
             a = A_BEAM_DF if divergence_free else A_BEAM_PASSIVE if passive else A_BEAM
             k = max(k, a * f.k / h ** 4 * math.sqrt(h / (2 * ds)))
-    return max(k, k_tether + A_MUSCLE * k_muscle)
+    weight = 1.0 if divergence_free else KERNEL_WEIGHT[kernel]
+    return weight * max(k, k_tether + A_MUSCLE * k_muscle)
 
 
 def choose_dt(scene, k_eff: float) -> tuple[float, int]:

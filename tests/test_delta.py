@@ -1,9 +1,10 @@
-"""Delta kernel: partition of unity, moments, adjointness, kernel == reference."""
+"""Delta kernels: partition of unity, moments, adjointness, kernel == reference."""
 import numpy as np
 import pytest
 
-from sweepib.kernels.delta import (interpolate, interpolate_reference, phi_reference, spread,
-                                   spread_reference, stencil)
+from sweepib.kernels.delta import (interpolate, interpolate_reference, peskin_reference, phi_reference, spread,
+                                   spread_reference, stencil, stencil_three_point, three_point_reference,
+                                   weight_matrices_reference)
 
 
 @pytest.fixture
@@ -46,6 +47,63 @@ def test_stencil_weights_are_the_cosine_kernel_to_round_off(rng):
         assert np.array_equal(nodes, (np.floor(s)[:, None].astype(int) - 1 + np.arange(4)) % 16)
         assert np.abs(W[:, 4 * axis: 4 * axis + 4] - phi_reference(r)).max() < 4e-16
     assert np.allclose((W[:, :4] ** 2).sum(axis=1), 3.0 / 8.0, rtol=0, atol=1e-15)
+
+
+def test_three_point_kernel_moments_and_slope(rng):
+    """Roma et al.'s conditions: unit sum, zero first moment, sum of squares
+    1/2 at every offset, support 3 cells. Its slope (the derivative, by
+    central differences of step 1e-6, error O(1e-12)) has a sum of squares
+    of 2 at q = 1/2, four times Peskin's largest: why the divergence-free
+    coupling, which spreads through the slopes, keeps Peskin's kernel."""
+    r = rng.uniform(0, 1, 2000)
+    j = np.arange(-3, 4)
+    w, d = three_point_reference(r[:, None] - j[None, :])
+    assert np.allclose(w.sum(axis=1), 1.0, atol=1e-14)
+    assert np.allclose((w * (r[:, None] - j[None, :])).sum(axis=1), 0.0, atol=1e-14)
+    assert np.allclose((w ** 2).sum(axis=1), 0.5, atol=1e-14)
+    assert ((w > 0).sum(axis=1) <= 3).all()
+    x = rng.uniform(-1.6, 1.6, 500)
+    e = 1e-6
+    fd = (three_point_reference(x + e)[0] - three_point_reference(x - e)[0]) / (2 * e)
+    assert np.abs(fd - three_point_reference(x)[1]).max() < 1e-8
+    q = np.linspace(0, 1, 101)[:, None] - j[None, :]
+    assert np.isclose((three_point_reference(q)[1] ** 2).sum(axis=1).max(), 2.0)
+    assert np.isclose((peskin_reference(q)[1] ** 2).sum(axis=1).max(), 0.5)
+
+
+def test_three_point_stencil_is_the_kernel_in_the_shared_layout(rng):
+    """The 3-point stencil's nodes are the 4-point layout's, its weights the
+    reference at each node's distance (one of the outer two 0),
+    and spread / interpolate through it are adjoint and match the dense
+    reference built from the same kernel."""
+    from sweepib.grid import Grid
+    from sweepib.stencil import PointStencil
+
+    n, h = 3000, 0.5
+    X = rng.uniform(-3.0, 3.0, (n, 2))
+    X[:4] = h * np.array([[0, 0], [1, -2], [0.5, 1.5], [-1.5, 0.5]])   # on nodes and half-way
+    I, W = np.empty((n, 8), np.int64), np.empty((n, 8))
+    stencil_three_point(X, -4.0, -4.0, h, 16, 16, I, W)
+    for axis in (0, 1):
+        s = (X[:, axis] + 4.0) / h
+        r = (s[:, None] - np.floor(s)[:, None] + 1.0) - np.arange(4)[None, :]
+        assert np.array_equal(I[:, 4 * axis: 4 * axis + 4], (np.floor(s)[:, None].astype(int) - 1 + np.arange(4)) % 16)
+        assert np.abs(W[:, 4 * axis: 4 * axis + 4] - three_point_reference(r)[0]).max() < 1e-15
+    assert ((W[:, :4] == 0).sum(axis=1) >= 1).all()
+
+    g = Grid(24, 40, 24 * 0.1, 40 * 0.1)
+    m = 60
+    P = np.column_stack([rng.uniform(g.x0, g.x0 + g.lx, m), rng.uniform(g.y0, g.y0 + g.ly, m)])
+    P[0] = (g.x0 + g.lx - 0.3 * g.h, g.y0 + 0.2 * g.h)   # straddles both seams
+    st = PointStencil(g, m, kernel="three_point").at(P)
+    F, u = rng.normal(size=(m, 2)), rng.normal(size=(2,) + g.shape)
+    f = np.zeros_like(u)
+    st.spread(F, 0.7, f)
+    wx, wy = weight_matrices_reference(P, g.shape, g.x0, g.y0, g.h, lambda r: three_point_reference(r)[0])
+    assert np.allclose(f, 0.7 * np.einsum("pc,pj,pi->cji", F, wy, wx), atol=1e-13)
+    U = st.interpolate(u, np.zeros((m, 2)))
+    assert np.allclose(U, np.einsum("cji,pj,pi->pc", u, wy, wx), atol=1e-13)
+    assert abs(np.sum(f * u) - 0.7 * np.sum(F * U)) < 1e-12 * np.abs(F * U).sum()
 
 
 @pytest.mark.parametrize("shape", [(16, 16), (24, 40)])
@@ -147,3 +205,40 @@ def test_poiseuille_channel_walls_and_the_offset_the_ladders_use():
         lo, hi, *_ = wo.engine_channel(9, shift, "divergence_free", inner_only=True)
         assert np.allclose([lo, hi], df.sel(shift=shift).values, atol=1e-6)
     assert abs(df.sel(shift=0.0)).max() < 1e-6 < 0.2 < float(df.sel(shift=0.5).min())
+
+
+def test_kernel_choice_is_validated_and_the_divergence_free_stencil_stays_peskins():
+    from pathlib import Path
+
+    from sweepib.errors import SceneError
+    from sweepib.model import Model
+    from sweepib.scene import load_scene
+
+    scene = Path(__file__).resolve().parents[1] / "sweeps" / "scenes" / "peristalsis.yaml"
+    with pytest.raises(SceneError, match="solver.delta_kernel"):
+        load_scene(scene, **{"solver.delta_kernel": "four_point"})
+    over = {"grid.nx": 64, "grid.ny": 64, "solver.fft_planner": "FFTW_ESTIMATE", "solver.coupling": "divergence_free"}
+    m = {k: Model(load_scene(scene, **over, **{"solver.delta_kernel": k})) for k in ("cosine", "three_point")}
+    assert m["three_point"]._at_X.D is not None and m["three_point"].dt == m["cosine"].dt
+
+
+def test_stable_step_weighs_the_kernels_self_coupling():
+    """A point's force reaches its own velocity through (sum phi^2)^2: the
+    law's kernel weight is that ratio (the measured limits: docs/kernel.md),
+    and `dt: auto` (below the CFL cap) scales by its inverse square root."""
+    from pathlib import Path
+
+    from sweepib.model import Model
+    from sweepib.scene import load_scene
+    from sweepib.stability import KERNEL_WEIGHT
+
+    q = np.linspace(0, 1, 7)[:, None] - np.arange(-3, 4)[None, :]
+    squares = {"cosine": (phi_reference(q) ** 2).sum(1), "three_point": (three_point_reference(q)[0] ** 2).sum(1)}
+    assert np.allclose(KERNEL_WEIGHT["three_point"] / KERNEL_WEIGHT["cosine"],
+                       (squares["three_point"] / squares["cosine"]) ** 2)
+    scene = Path(__file__).resolve().parents[1] / "sweeps" / "scenes" / "peristalsis.yaml"
+    m = {k: Model(load_scene(scene, **{"grid.nx": 64, "grid.ny": 64, "time.dt_safety": 0.3, "solver.delta_kernel": k,
+                                       "solver.fft_planner": "FFTW_ESTIMATE"})) for k in KERNEL_WEIGHT}
+    assert m["three_point"].k_eff == pytest.approx(KERNEL_WEIGHT["three_point"] * m["cosine"].k_eff)
+    ratio = m["three_point"].dt / m["cosine"].dt
+    assert ratio == pytest.approx(0.75, rel=0.01)   # the steps divide the output interval (~300 a sample here)

@@ -1,4 +1,4 @@
-"""Spreading and interpolation with the 4-point cosine delta kernel.
+"""Spreading and interpolation with a discrete delta kernel.
 
 Grid node (j, i) sits at (x0 + i h, y0 + j h); fields are (2, ny, nx) with
 component first and x fastest; indices wrap periodically. With
@@ -19,6 +19,18 @@ the boundary in the curl of the interpolated stream function psi instead,
 first moment), a continuously divergence-free field, and spreads
 its adjoint, the scalar g[j, i] += w (F_x phi(dx) phi'(dy) - F_y phi'(dx) phi(dy))
 with w = ds / h**3 (the fluid turns g into a discretely divergence-free force).
+
+``solver.delta_kernel: three_point`` takes the 3-point kernel of Roma,
+Peskin and Berger (1999) instead of the cosine one in the delta coupling:
+
+    phi3(r) = (1 + sqrt(1 - 3 r^2)) / 3                      |r| <= 1/2
+              (5 - 3 |r| - sqrt(1 - 3 (1 - |r|)^2)) / 6      1/2 <= |r| <= 3/2
+
+with a zero first moment and sum of squares 1/2 (3/8 for the 4-point
+kernels). It is written into the same 4-node stencil (the node beyond 3/2
+gets weight 0), so every spread and interpolation is shared. Its slopes'
+sum of squares reaches 2 (Peskin's: 1/2); the divergence-free coupling,
+which spreads through the slopes, keeps Peskin's kernel (docs/kernel.md).
 """
 import math
 
@@ -163,6 +175,38 @@ def stencil_peskin(X, x0, y0, h, nx, ny, I, W, D):
             D[p, 4 + a] = dy[a]
 
 
+@njit(cache=True, inline="always")
+def _phi3(r):
+    """The 3-point kernel at r (cells)."""
+    a = abs(r)
+    if a <= 0.5:
+        return (1.0 + math.sqrt(1.0 - 3.0 * a * a)) / 3.0
+    if a < 1.5:
+        b = 1.0 - a
+        return (5.0 - 3.0 * a - math.sqrt(1.0 - 3.0 * b * b)) / 6.0
+    return 0.0
+
+
+@njit(cache=True)
+def stencil_three_point(X, x0, y0, h, nx, ny, I, W):
+    """``stencil`` with the 3-point kernel: nodes floor(s) - 1 ... floor(s) + 2
+    at (X - x) / h = 1 + q, q, q - 1, q - 2, one of the outer two beyond 3/2
+    (weight 0). One pass (two square roots per axis)."""
+    inv_h = 1.0 / h
+    for p in range(X.shape[0]):
+        sx = (X[p, 0] - x0) * inv_h
+        sy = (X[p, 1] - y0) * inv_h
+        ix = _first_node(sx, nx)
+        iy = _first_node(sy, ny)
+        qx = sx - math.floor(sx)
+        qy = sy - math.floor(sy)
+        for a in range(4):
+            I[p, a] = ix + a if ix + a < nx else ix + a - nx
+            I[p, 4 + a] = iy + a if iy + a < ny else iy + a - ny
+            W[p, a] = _phi3(qx + 1.0 - a)
+            W[p, 4 + a] = _phi3(qy + 1.0 - a)
+
+
 @njit(cache=True)
 def spread_stencil(I, W, F, w, out):
     """Add w * F (n, 2) onto out (2, ny, nx) through a precomputed stencil."""
@@ -263,13 +307,14 @@ def _periodic_distance(xg, xp, length):
     return (d + 0.5 * length) % length - 0.5 * length
 
 
-def weight_matrices_reference(X, shape, x0, y0, h):
-    """phi((x_i - X_p)/h) (n, nx) and phi((y_j - Y_p)/h) (n, ny), periodic."""
+def weight_matrices_reference(X, shape, x0, y0, h, phi=phi_reference):
+    """phi((x_i - X_p)/h) (n, nx) and phi((y_j - Y_p)/h) (n, ny), periodic
+    (the cosine kernel, or ``phi``)."""
     ny, nx = shape
     xg = x0 + h * np.arange(nx)
     yg = y0 + h * np.arange(ny)
-    wx = phi_reference(_periodic_distance(xg, X[:, 0], nx * h) / h)
-    wy = phi_reference(_periodic_distance(yg, X[:, 1], ny * h) / h)
+    wx = phi(_periodic_distance(xg, X[:, 0], nx * h) / h)
+    wy = phi(_periodic_distance(yg, X[:, 1], ny * h) / h)
     return wx, wy
 
 
@@ -288,6 +333,18 @@ def peskin_reference(r):
     with np.errstate(divide="ignore", invalid="ignore"):
         dphi = np.where(inner, (-1 + (1 - 2 * a) / R_in) / 4,
                         np.where(outer, (-1 - (3 - 2 * a) / R_out) / 4, 0.0))
+    return phi, np.sign(r) * dphi
+
+
+def three_point_reference(r):
+    """The 3-point kernel and its slope at r (cells)."""
+    a = np.abs(np.asarray(r, dtype=float))
+    inner, outer = a <= 0.5, (a > 0.5) & (a < 1.5)
+    R_in = np.sqrt(np.clip(1 - 3 * a * a, 0, None))
+    R_out = np.sqrt(np.clip(1 - 3 * (1 - a) ** 2, 0, None))
+    phi = np.where(inner, (1 + R_in) / 3, np.where(outer, (5 - 3 * a - R_out) / 6, 0.0))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        dphi = np.where(inner, -a / R_in, np.where(outer, (-1 - (1 - a) / R_out) / 2, 0.0))
     return phi, np.sign(r) * dphi
 
 

@@ -1,0 +1,252 @@
+"""The delta coupling's kernel: Roma et al.'s 3-point one against the SPEC's cosine 4-point one.
+
+Peristaltic flow depends on the gap the wave leaves at peak contraction
+(0.2 d: 1.8 cells on `standard`'s 128 x 80), across which the cosine
+kernel (support 4 cells) spreads both walls' forces: with it that grid is
++35 % against the 600^2 reference (docs/accuracy.md). Roma, Peskin and
+Berger's 3-point kernel has support 3 cells and the same moment
+conditions. This benchmark measures, under the delta coupling:
+
+- ``ladder``: peristalsis, 2 periods from rest, the presets' cropped box,
+  Wo 0.3, 1 and 16, both kernels from 64 x 40 to 256 x 160 and the 3-point
+  kernel at 384 x 240 (Wo 1 and 16), against the 600^2 references of
+  docs/accuracy.md (cosine kernel, full box; the crop moves u_mean by
+  <= 1.5 %, docs/skips.md). Sweep `kernel-ladder`.
+- ``settled``: peristalsis at Wo 16 over 8 periods (its 2-period means are
+  a start-up), both kernels on 128 x 80, 192 x 120 and 256 x 160. Sweep
+  `kernel-settled`.
+- ``impedance``: the impedance scene with either kernel (Wo 1 and 16 on
+  128 x 80 and 256 x 160, Wo 0.3 on 128 x 80): at Wo 1 its net flow is
+  zero, so the question is whether the kernel moves it past the presets'
+  0.005 U. Sweep `kernel-impedance`.
+- ``stability``: the largest stable step of each kernel (the bisection of
+  benchmarks/stability.py, 200-step probes from rest) where tethers and
+  passive beams set it, against the law's ratio (3/4: the kernel weight of
+  sweepib/stability.py), and `dt: auto` run for 4 x 200 steps.
+
+    .venv/bin/python benchmarks/kernel.py [--parts ladder settled impedance stability] [--jobs 2]
+    .venv/bin/python benchmarks/kernel.py --analyse-only
+
+Jobs under results/bench/<sweep>/ (resumable). Writes docs/kernel.md
+(tables above the marker) and results/bench/kernel-ladder.nc,
+kernel-settled.nc, kernel-impedance.nc and kernel-stability.nc.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+from sweepib import io  # noqa: E402
+from sweepib.stability import KERNEL_WEIGHT  # noqa: E402
+from sweepib.sweep import gather, rehash, run_sweep  # noqa: E402
+from pages import fmt, write_page  # noqa: E402
+
+OUT = ROOT / "results" / "bench"
+MARKER = "<!-- kernel-tables:end -->"
+KERNELS = ("cosine", "three_point")
+GRIDS = (64, 96, 128, 144, 160, 192, 256, 384)
+CROPPED_LY = 3.125e-4   # the presets' box, 5e-4 x 3.125e-4 m (ny = 5/8 nx, same h)
+# u_mean of the 600^2 references (cosine kernel, full box, 2 periods; docs/accuracy.md) by Wo
+REFERENCES = {0.3: (2.6682, "600²"), 1.0: (2.7366, "600²"), 16.0: (3.1959, "600²")}
+STABILITY_POINTS = (("peristalsis", 128), ("peristalsis", 256), ("impedance", 128))
+
+
+def ladder_sweep() -> dict:
+    return {"name": "kernel-ladder", "preset": "none",
+            "scenes": {"mechanism": {"peristalsis": str(ROOT / "sweeps" / "scenes" / "peristalsis.yaml")}},
+            "set": {"outputs.boundary": False, "time.periods": 2, "grid.ly": CROPPED_LY,
+                    "solver.coupling": "delta"},
+            "grid": {"solver.delta_kernel": list(KERNELS), "fluid.wo": sorted(REFERENCES)},
+            "zip": [{"grid.nx": list(GRIDS), "grid.ny": [n * 5 // 8 for n in GRIDS]}],
+            "exclude": [{"delta_kernel": "cosine", "nx": 384}, {"wo": 0.3, "nx": 384}]}
+
+
+def impedance_sweep() -> dict:
+    """Impedance with either kernel: Wo 1 and 16 on the presets' grid and twice as fine, Wo 0.3 on the
+    presets' grid (at Wo 1 its net flow is zero within ~0.005 U at every grid: the budget is in units of U)."""
+    return {"name": "kernel-impedance", "preset": "none",
+            "scenes": {"mechanism": {"impedance": str(ROOT / "sweeps" / "scenes" / "impedance.yaml")}},
+            "set": {"outputs.boundary": False, "time.periods": 2, "grid.ly": CROPPED_LY,
+                    "solver.coupling": "delta"},
+            "grid": {"solver.delta_kernel": list(KERNELS), "fluid.wo": sorted(REFERENCES)},
+            "zip": [{"grid.nx": [128, 256], "grid.ny": [80, 160]}],
+            "exclude": [{"wo": 0.3, "nx": 256}]}
+
+
+def settled_sweep() -> dict:
+    """Peristalsis at Wo 16 run long enough to settle (2-period means there are a start-up:
+    docs/accuracy.md), both kernels, 8 periods."""
+    return {"name": "kernel-settled", "preset": "none",
+            "scenes": {"mechanism": {"peristalsis": str(ROOT / "sweeps" / "scenes" / "peristalsis.yaml")}},
+            "set": {"outputs.boundary": False, "time.periods": SETTLED_PERIODS, "grid.ly": CROPPED_LY,
+                    "solver.coupling": "delta", "fluid.wo": 16.0},
+            "grid": {"solver.delta_kernel": list(KERNELS)},
+            "zip": [{"grid.nx": [128, 192, 256], "grid.ny": [80, 120, 160]}]}
+
+
+SETTLED_PERIODS = 8
+SETTLED_FROM = 3   # the settled mean: periods 3 to 8 (peristalsis settles in 1-2 periods: docs/settling.md)
+
+
+def settled_table(cube) -> str:
+    lines = ["| kernel | grid | per-period u/U | mean of periods 3-8 | spread (max - min) / mean | "
+             "against the finest |", "|---|---|---|---|---|---|"]
+    for k in KERNELS:
+        means = {}
+        for n in cube.nx.values:
+            x = cube.sel(nx=n, delta_kernel=k, mechanism="peristalsis")
+            if str(x.status.values) != "ok":
+                lines.append(f"| {k} | {int(n)} x {int(n) * 5 // 8} | {x.status.values} | – | – | – |")
+                continue
+            p = x.u_pulse.values[np.isfinite(x.u_pulse.values)]
+            tail = p[SETTLED_FROM - 1:]
+            means[int(n)] = (p, float(tail.mean()), float((tail.max() - tail.min()) / tail.mean()))
+        finest = max(means) if means else None
+        for n, (p, m, spread) in means.items():
+            lines.append(f"| {k} | {n} x {n * 5 // 8} | {', '.join(f'{v:.3f}' for v in p)} | {m:.3f} | "
+                         f"{spread:.1%} | {'–' if n == finest else fmt(m / means[finest][1] - 1, '{:+.1%}')} |")
+    return "\n".join(lines)
+
+
+IMPEDANCE_REFERENCE = 0.0030   # u_mean of the 600^2 impedance run at Wo 1 (cosine, full box; docs/accuracy.md)
+
+
+def impedance_table(cube) -> str:
+    lines = ["| Wo | grid | cosine u_mean | 3-point u_mean | 3-point - cosine (U) | u_peak cosine / 3-point |",
+             "|---|---|---|---|---|---|"]
+    for wo in cube.wo.values:
+        for n in cube.nx.values:
+            x = {k: cube.sel(wo=wo, nx=n, delta_kernel=k, mechanism="impedance") for k in KERNELS}
+            if any(str(v.status.values) in ("missing", "excluded") for v in x.values()):
+                continue
+            u = {k: float(v.u_mean) if str(v.status.values) == "ok" else np.nan for k, v in x.items()}
+            peak = " / ".join(fmt(float(v.u_peak.max()), "{:.3f}") for v in x.values())
+            lines.append(f"| {float(wo):g} | {int(n)} x {int(n) * 5 // 8} | {fmt(u['cosine'], '{:+.4f}')} | "
+                         f"{fmt(u['three_point'], '{:+.4f}')} | {fmt(u['three_point'] - u['cosine'], '{:+.4f}')} | "
+                         f"{peak} |")
+    return "\n".join(lines)
+
+
+def ladder_table(cube) -> str:
+    from sweepib import load_scene
+
+    sc = load_scene(ladder_sweep()["scenes"]["mechanism"]["peristalsis"])
+    d_over_lx = sc.structure.diameter / sc.grid.lx   # cells across d = nx d / lx
+    lines = ["| Wo | grid | cells across d | cosine u_mean | error | 3-point u_mean | error | 3-point steps / cosine "
+             "| reference |", "|---|---|---|---|---|---|---|---|---|"]
+    for wo in cube.wo.values:
+        ref, where = REFERENCES[float(wo)]
+        for n in cube.nx.values:
+            cells = {}
+            for k in KERNELS:
+                x = cube.sel(wo=wo, nx=n, delta_kernel=k, mechanism="peristalsis")
+                ok = str(x.status.values) == "ok"
+                cells[k] = (float(x.u_mean) if ok else np.nan, float(x.steps) if ok else np.nan,
+                            "" if ok or str(x.status.values) == "missing" else str(x.status.values))
+            if all(np.isnan(c[0]) and (not c[2] or c[2] == "excluded") for c in cells.values()):
+                continue
+            row = [f"{float(wo):g}", f"{int(n)} x {int(n) * 5 // 8}", f"{n * d_over_lx:.1f}"]
+            for k in KERNELS:
+                u, _, bad = cells[k]
+                row += [fmt(u, "{:.3f}") if bad in ("", "excluded") else bad, fmt(u / ref - 1, "{:+.1%}")]
+            row += [fmt(cells["three_point"][1] / cells["cosine"][1], "{:.2f}"), f"{ref:.3f} ({where})"]
+            lines.append("| " + " | ".join(row) + " |")
+    return "\n".join(lines)
+
+
+def stability_rows() -> list[dict]:
+    import stability as st   # benchmarks/stability.py: its scenes, prober and bisection
+
+    rows = []
+    for mech, n in STABILITY_POINTS:
+        for k in KERNELS:
+            p = st._pt("grid", mech, n)
+            prober = st.Prober(st.build_scene(p, **{"solver.delta_kernel": k}), 0.0)
+            lo, hi, probes, fail = st.bisect(prober, st.law_dt(prober.scene, prober.m.k_eff))
+            steps, reason = prober.run(prober.dt_auto, st.AUTO_FACTOR * st.HORIZON)
+            rows.append(dict(mechanism=mech, nx=n, kernel=k, dt_max=lo, dt_fail=hi, fail_reason=fail[1],
+                             law=st.law_dt(prober.scene, prober.m.k_eff), dt_auto=prober.dt_auto,
+                             auto_ok=steps is None, auto_reason=reason))
+            print(rows[-1], flush=True)
+    return rows
+
+
+def stability_table(ds) -> str:
+    lines = ["| mechanism | grid | kernel | largest stable dt (s) | law (s) | measured / law | auto dt (s) | "
+             "auto over 800 steps | 3-point / cosine, measured | law's ratio |", "|---|---|---|---|---|---|---|---|---|---|"]
+    law_ratio = (KERNEL_WEIGHT["cosine"] / KERNEL_WEIGHT["three_point"]) ** 0.5
+    rows = [ds.isel(case=i) for i in range(ds.sizes["case"])]
+    cos = {(str(r.mechanism.values), int(r.nx)): float(r.dt_max) for r in rows if str(r.kernel.values) == "cosine"}
+    for r in rows:
+        mech, n, k = str(r.mechanism.values), int(r.nx), str(r.kernel.values)
+        auto = "ok" if bool(r.auto_ok) else f"diverged: {r.auto_reason.values}"
+        ratio = (f"{float(r.dt_max) / cos[mech, n]:.2f} | {law_ratio:.2f}" if k == "three_point" and (mech, n) in cos
+                 else "– | –")
+        lines.append(f"| {mech} | {n}² | {k} | {float(r.dt_max):.3g} | {float(r.law):.3g} | "
+                     f"{float(r.dt_max) / float(r.law):.2f} | {float(r.dt_auto):.3g} | {auto} | {ratio} |")
+    return "\n".join(lines)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--parts", nargs="+", default=["ladder", "impedance", "settled", "stability"],
+                    choices=["ladder", "impedance", "settled", "stability"])
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--analyse-only", action="store_true")
+    args = ap.parse_args()
+    specs = {"ladder": ladder_sweep(), "impedance": impedance_sweep(), "settled": settled_sweep()}
+    cubes = {}
+    for part, spec in specs.items():
+        rehash(spec, results=OUT)   # job files whose digest still counted solver.delta_kernel at its default
+        if not args.analyse_only and part in args.parts:
+            run_sweep(spec, results=OUT, n_jobs=args.jobs)
+        kept = OUT / f"{spec['name']}.nc"
+        if (OUT / spec["name"]).exists():      # the jobs folder: gather (a clone has the cube alone)
+            kept = gather(spec, results=OUT)
+        cubes[part] = io.read(kept) if kept.exists() else None
+    nc_stab = OUT / "kernel-stability.nc"
+    if not args.analyse_only and "stability" in args.parts:
+        rows = stability_rows()
+        xr.Dataset({k: ("case", [r[k] for r in rows]) for k in rows[0]}).to_netcdf(nc_stab)
+    stab = xr.load_dataset(nc_stab) if nc_stab.exists() else None
+    page = ["# The delta kernel: 3-point against the cosine 4-point one", "",
+            "Command: `.venv/bin/python benchmarks/kernel.py` (sweeps `kernel-ladder`, `kernel-settled` and "
+            "`kernel-impedance`, jobs under `results/bench/<sweep>/`, cubes `results/bench/<sweep>.nc`; the "
+            "bisection `results/bench/kernel-stability.nc`).", "",
+            "## Grid ladder (peristalsis)", "",
+            "Peristalsis, delta coupling, 2 periods from rest, the presets' cropped box (5e-4 x 3.125e-4 m), "
+            "dt auto, f = 1 Hz, one thread per run, two runs at a time. Errors are against the cosine-kernel "
+            "600² reference of docs/accuracy.md at each Wo (full box; the crop moves u_mean by <= 1.5 %, "
+            "docs/skips.md). `steps` compares the steps the two kernels took (the 3-point law's step is 3/4 "
+            "of the cosine one's where stiffness, not the CFL cap, sets it).", "",
+            ladder_table(cubes["ladder"]), ""]
+    if cubes["settled"] is not None:
+        page += ["## Settled flow at Wo = 16", "",
+                 f"Peristalsis at Wo = 16, {SETTLED_PERIODS} periods from rest, otherwise as the ladder (sweep "
+                 "`kernel-settled`); the spread is over the periods of the mean.", "",
+                 settled_table(cubes["settled"]), ""]
+    if cubes["impedance"] is not None:
+        page += ["## Impedance", "",
+                 "The impedance scene with either kernel, the same settings (sweep `kernel-impedance`). Its net "
+                 f"flow is zero within ~0.005 U at every grid (the cosine 600² run: {IMPEDANCE_REFERENCE:+.4f} U at "
+                 "Wo 1), so the budget is in units of U; `u_peak` is the largest section-mean flow of the 2 periods.", "",
+                 impedance_table(cubes["impedance"]), ""]
+    if stab is not None:
+        page += ["## Largest stable step", "",
+                 "The bisection of benchmarks/stability.py (200-step probes from rest, Wo 1, default "
+                 "stiffnesses, tolerance 1 %), each kernel on the same point; `auto` is the scene's own step "
+                 "(dt_safety 0.6) run for 800 steps.", "", stability_table(stab), ""]
+    write_page(ROOT / "docs" / "kernel.md", "\n".join(page), MARKER)
+    print("\n".join(page))
+
+
+if __name__ == "__main__":
+    main()
