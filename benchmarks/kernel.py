@@ -59,46 +59,41 @@ REFERENCES = {0.3: (2.6682, "600²"), 1.0: (2.7366, "600²"), 16.0: (3.1959, "60
 STABILITY_POINTS = (("peristalsis", 128), ("peristalsis", 256), ("impedance", 128))
 
 
+def _sweep(name, mech, grids, periods=2, wo=None, **more) -> dict:
+    """Both kernels on ``grids`` (nx; ny = 5/8 nx in the presets' cropped box), ``periods``
+    periods from rest, the delta coupling, Wo over REFERENCES (or ``wo``)."""
+    return {"name": name, "preset": "none",
+            "scenes": {"mechanism": {mech: str(ROOT / "sweeps" / "scenes" / f"{mech}.yaml")}},
+            "set": {"outputs.boundary": False, "time.periods": periods, "grid.ly": CROPPED_LY,
+                    "solver.coupling": "delta", **({"fluid.wo": wo} if wo else {})},
+            "grid": {"solver.delta_kernel": list(KERNELS), **({} if wo else {"fluid.wo": sorted(REFERENCES)})},
+            "zip": [{"grid.nx": list(grids), "grid.ny": [n * 5 // 8 for n in grids]}], **more}
+
+
 def ladder_sweep() -> dict:
-    return {"name": "kernel-ladder", "preset": "none",
-            "scenes": {"mechanism": {"peristalsis": str(ROOT / "sweeps" / "scenes" / "peristalsis.yaml")}},
-            "set": {"outputs.boundary": False, "time.periods": 2, "grid.ly": CROPPED_LY,
-                    "solver.coupling": "delta"},
-            "grid": {"solver.delta_kernel": list(KERNELS), "fluid.wo": sorted(REFERENCES)},
-            "zip": [{"grid.nx": list(GRIDS), "grid.ny": [n * 5 // 8 for n in GRIDS]}],
-            "exclude": [{"delta_kernel": "cosine", "nx": 384}, {"wo": 0.3, "nx": 384}]}
+    return _sweep("kernel-ladder", "peristalsis", GRIDS,
+                  exclude=[{"delta_kernel": "cosine", "nx": 384}, {"wo": 0.3, "nx": 384}])
 
 
 def impedance_sweep() -> dict:
-    """Impedance with either kernel: Wo 1 and 16 on the presets' grid and twice as fine, Wo 0.3 on the
-    presets' grid (at Wo 1 its net flow is zero within ~0.005 U at every grid: the budget is in units of U)."""
-    return {"name": "kernel-impedance", "preset": "none",
-            "scenes": {"mechanism": {"impedance": str(ROOT / "sweeps" / "scenes" / "impedance.yaml")}},
-            "set": {"outputs.boundary": False, "time.periods": 2, "grid.ly": CROPPED_LY,
-                    "solver.coupling": "delta"},
-            "grid": {"solver.delta_kernel": list(KERNELS), "fluid.wo": sorted(REFERENCES)},
-            "zip": [{"grid.nx": [128, 256], "grid.ny": [80, 160]}],
-            "exclude": [{"wo": 0.3, "nx": 256}]}
-
-
-def settled_sweep() -> dict:
-    """Peristalsis at Wo 16 run long enough to settle (2-period means there are a start-up:
-    docs/accuracy.md), both kernels, 8 periods."""
-    return {"name": "kernel-settled", "preset": "none",
-            "scenes": {"mechanism": {"peristalsis": str(ROOT / "sweeps" / "scenes" / "peristalsis.yaml")}},
-            "set": {"outputs.boundary": False, "time.periods": SETTLED_PERIODS, "grid.ly": CROPPED_LY,
-                    "solver.coupling": "delta", "fluid.wo": 16.0},
-            "grid": {"solver.delta_kernel": list(KERNELS)},
-            "zip": [{"grid.nx": [128, 192, 256], "grid.ny": [80, 120, 160]}]}
+    """Impedance: Wo 1 and 16 on the presets' grid and twice as fine, Wo 0.3 on the presets' grid (at
+    Wo 1 its net flow is zero within ~0.005 U at every grid: the budget is in units of U)."""
+    return _sweep("kernel-impedance", "impedance", (128, 256), exclude=[{"wo": 0.3, "nx": 256}])
 
 
 SETTLED_PERIODS = 8
 SETTLED_FROM = 3   # the settled mean: periods 3 to 8 (peristalsis settles in 1-2 periods: docs/settling.md)
 
 
+def settled_sweep() -> dict:
+    """Peristalsis at Wo 16 run long enough to settle (2-period means there are a start-up:
+    docs/accuracy.md)."""
+    return _sweep("kernel-settled", "peristalsis", (128, 192, 256), periods=SETTLED_PERIODS, wo=16.0)
+
+
 def settled_table(cube) -> str:
-    lines = ["| kernel | grid | per-period u/U | mean of periods 3-8 | spread (max - min) / mean | "
-             "against the finest |", "|---|---|---|---|---|---|"]
+    lines = [f"| kernel | grid | per-period u/U | mean of periods {SETTLED_FROM}-{SETTLED_PERIODS} | "
+             "spread (max - min) / mean | against the finest |", "|---|---|---|---|---|---|"]
     for k in KERNELS:
         means = {}
         for n in cube.nx.values:
@@ -235,9 +230,10 @@ def main():
                  settled_table(cubes["settled"]), ""]
     if cubes["impedance"] is not None:
         page += ["## Impedance", "",
-                 "The impedance scene with either kernel, the same settings (sweep `kernel-impedance`). Its net "
-                 f"flow is zero within ~0.005 U at every grid (the cosine 600² run: {IMPEDANCE_REFERENCE:+.4f} U at "
-                 "Wo 1), so the budget is in units of U; `u_peak` is the largest section-mean flow of the 2 periods.", "",
+                 "The impedance scene with either kernel, the same settings (sweep `kernel-impedance`). At Wo ≤ 1 "
+                 f"its net flow is zero within ~0.005 U at every grid (the cosine 600² run: {IMPEDANCE_REFERENCE:+.4f} "
+                 "U at Wo 1), so the budget is in units of U; `u_peak` is the largest section-mean flow of the 2 "
+                 "periods.", "",
                  impedance_table(cubes["impedance"]), ""]
     if stab is not None:
         page += ["## Largest stable step", "",
