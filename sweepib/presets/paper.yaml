@@ -12,8 +12,11 @@
 # (598 000 steps per 2 periods) went at 43 steps/s on one core with the
 # other core idle (34 beside another run), 3.9 h per 2 periods and about
 # 15.5 h per 8.
+# The delta coupling keeps the SPEC's cosine kernel (the paper's method), also
+# for a scene that asks for the 3-point one (docs/kernel.md).
 grid.nx: 600
 grid.ny: 600
 structure.ds_factor: 0.5
 time.dt: auto
 time.periods: 8
+solver.delta_kernel: cosine
