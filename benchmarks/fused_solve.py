@@ -144,26 +144,31 @@ class FusedStage:
 BLOCKS = ((8, 8), (64, 32), (None, 128))   # (rows, columns) per FFTW call; None: all rows
 
 
-def measure(n, rounds=7, min_time=1.5):
-    """One row per block shape at n^2: the fused stage against the solver's
-    own and against the stage's share of the floor, and how far apart their
-    velocities are."""
-    m = warm_model("peristalsis", n, 1)
+def floor_share(fl):
+    """The stage's share of the floor, 2 + 2 real 2D transforms, with the solver's own plans."""
+    def run():
+        fl._fwd.execute()
+        fl._inv.execute()
+    return run
+
+
+def measure(m, rounds=7, min_time=1.5):
+    """One row per block shape for the warm model m: the fused stage against
+    the solver's own and against the stage's share of the floor, and how far
+    apart their velocities are."""
     fl = m.fluid
+    n = fl.grid.shape[1]
     gamma, delta = 2.0 * fl.rho / m.dt, fl.mu
     field = np.random.default_rng(1).standard_normal(fl._rhs.shape)
 
     def ours():
         fl._solve_stage(gamma, delta, fl._inv)
 
-    def floor_share():   # the stage's share of the floor: 2 + 2 real 2D transforms
-        fl._fwd.execute()
-        fl._inv.execute()
-
+    floor = floor_share(fl)
     fl._rhs[...] = field
     ours()
     ref = fl.u.copy()
-    _, t_floor, ours_floor = interleaved(ours, floor_share, min_time, rounds)
+    _, t_floor, ours_floor = interleaved(ours, floor, min_time, rounds)
     out = []
     for rows, cols in BLOCKS:
         fused = FusedStage(fl, rows or n, cols)
@@ -173,7 +178,7 @@ def measure(n, rounds=7, min_time=1.5):
         if not err < 1e-12:
             raise AssertionError(f"{n}^2, {rows} / {cols}: the fused stage differs from the solver's by {err:.1e}")
         t_fused, t_ours, vs_ours = interleaved(lambda: fused(gamma, delta), ours, min_time, rounds)
-        _, _, vs_floor = interleaved(lambda: fused(gamma, delta), floor_share, min_time, rounds)
+        _, _, vs_floor = interleaved(lambda: fused(gamma, delta), floor, min_time, rounds)
         out.append(dict(n=n, rows=fused.rows, cols=fused.cols, err=err, fused_ms=1e3 * t_fused,
                         ours_ms=1e3 * t_ours, floor_ms=1e3 * t_floor, fused_vs_ours=vs_ours,
                         fused_vs_floor=vs_floor, ours_vs_floor=ours_floor))
@@ -181,13 +186,12 @@ def measure(n, rounds=7, min_time=1.5):
     return out
 
 
-def layouts(n, rounds=7, min_time=1.5):
+def layouts(fl, rounds=7, min_time=1.5):
     """The stage's 2 + 2 real 2D transforms laid out two other ways, each
     against the solver's batched pair (one plan over both components, its
     floor share) timed in turn: one plan per component, and both components
     packed into one complex field (u + i v) with a complex 2D transform each
     way (the solve would unpack the two spectra from Z(k) and Z(-k))."""
-    fl = warm_model("peristalsis", n, 1).fluid
     ny, nx = fl.grid.shape
     flags = ("FFTW_MEASURE", "FFTW_DESTROY_INPUT")
     rng = np.random.default_rng(2)
@@ -200,9 +204,7 @@ def layouts(n, rounds=7, min_time=1.5):
     r[...], z.real[...], z.imag[...] = (rng.standard_normal((ny, nx)) for _ in range(3))
     fl._rhs[...] = rng.standard_normal(fl._rhs.shape)
 
-    def batched():
-        fl._fwd.execute()
-        fl._inv.execute()
+    batched = floor_share(fl)
 
     def split():
         for _ in range(2):
@@ -215,7 +217,7 @@ def layouts(n, rounds=7, min_time=1.5):
 
     _, t_batched, split_ratio = interleaved(split, batched, min_time, rounds)
     _, _, packed_ratio = interleaved(packed_pair, batched, min_time, rounds)
-    return dict(n=n, batched_ms=1e3 * t_batched, split_vs_batched=split_ratio, packed_vs_batched=packed_ratio)
+    return dict(n=nx, batched_ms=1e3 * t_batched, split_vs_batched=split_ratio, packed_vs_batched=packed_ratio)
 
 
 def layout_table(ds):
@@ -267,8 +269,9 @@ def main():
     if args.analyse_only:
         ds = xr.load_dataset(nc)
     else:
-        rows = [r for n in args.grids for r in measure(n)]
-        lay = [layouts(n) for n in args.grids]
+        models = [warm_model("peristalsis", n, 1) for n in args.grids]
+        rows = [r for m in models for r in measure(m)]
+        lay = [layouts(m.fluid) for m in models]
         ds = xr.Dataset({k: ("case", [r[k] for r in rows]) for k in rows[0]}, coords={"case": range(len(rows))})
         for k in lay[0]:
             ds["layout_n" if k == "n" else k] = ("layout_case", [r[k] for r in lay])

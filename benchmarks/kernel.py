@@ -165,10 +165,11 @@ def stability_rows() -> list[dict]:
         for k in KERNELS:
             p = st._pt("grid", mech, n)
             prober = st.Prober(st.build_scene(p, **{"solver.delta_kernel": k}), 0.0)
-            lo, hi, probes, fail = st.bisect(prober, st.law_dt(prober.scene, prober.m.k_eff))
+            law = st.law_dt(prober.scene, prober.m.k_eff)
+            lo, hi, probes, fail = st.bisect(prober, law)
             steps, reason = prober.run(prober.dt_auto, st.AUTO_FACTOR * st.HORIZON)
             rows.append(dict(mechanism=mech, nx=n, kernel=k, dt_max=lo, dt_fail=hi, fail_reason=fail[1],
-                             law=st.law_dt(prober.scene, prober.m.k_eff), dt_auto=prober.dt_auto,
+                             law=law, dt_auto=prober.dt_auto,
                              auto_ok=steps is None, auto_reason=reason))
             print(rows[-1], flush=True)
     return rows

@@ -1,10 +1,14 @@
 """Delta kernels: partition of unity, moments, adjointness, kernel == reference."""
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from sweepib.kernels.delta import (interpolate, interpolate_reference, peskin_reference, phi_reference, spread,
                                    spread_reference, stencil, stencil_three_point, three_point_reference,
                                    weight_matrices_reference)
+
+PERISTALSIS = Path(__file__).resolve().parents[1] / "sweeps" / "scenes" / "peristalsis.yaml"
 
 
 @pytest.fixture
@@ -171,7 +175,6 @@ def test_poiseuille_channel_walls_and_the_offset_the_ladders_use():
     ladders of docs/wall_offset.md ran at) are what the code measures now (to
     0.02 h: three of its eight sub-cell positions, whose spread is 0.026 h)."""
     import sys
-    from pathlib import Path
 
     import xarray as xr
     root = Path(__file__).resolve().parents[1]
@@ -208,17 +211,14 @@ def test_poiseuille_channel_walls_and_the_offset_the_ladders_use():
 
 
 def test_kernel_choice_is_validated_and_the_divergence_free_stencil_stays_peskins():
-    from pathlib import Path
-
     from sweepib.errors import SceneError
     from sweepib.model import Model
     from sweepib.scene import load_scene
 
-    scene = Path(__file__).resolve().parents[1] / "sweeps" / "scenes" / "peristalsis.yaml"
     with pytest.raises(SceneError, match="solver.delta_kernel"):
-        load_scene(scene, **{"solver.delta_kernel": "four_point"})
+        load_scene(PERISTALSIS, **{"solver.delta_kernel": "four_point"})
     over = {"grid.nx": 64, "grid.ny": 64, "solver.fft_planner": "FFTW_ESTIMATE", "solver.coupling": "divergence_free"}
-    m = {k: Model(load_scene(scene, **over, **{"solver.delta_kernel": k})) for k in ("cosine", "three_point")}
+    m = {k: Model(load_scene(PERISTALSIS, **over, **{"solver.delta_kernel": k})) for k in ("cosine", "three_point")}
     assert m["three_point"]._at_X.D is not None and m["three_point"].dt == m["cosine"].dt
 
 
@@ -226,8 +226,6 @@ def test_stable_step_weighs_the_kernels_self_coupling():
     """A point's force reaches its own velocity through (sum phi^2)^2: the
     law's kernel weight is that ratio (the measured limits: docs/kernel.md),
     and `dt: auto` (below the CFL cap) scales by its inverse square root."""
-    from pathlib import Path
-
     from sweepib.model import Model
     from sweepib.scene import load_scene
     from sweepib.stability import KERNEL_WEIGHT
@@ -236,8 +234,7 @@ def test_stable_step_weighs_the_kernels_self_coupling():
     squares = {"cosine": (phi_reference(q) ** 2).sum(1), "three_point": (three_point_reference(q)[0] ** 2).sum(1)}
     assert np.allclose(KERNEL_WEIGHT["three_point"] / KERNEL_WEIGHT["cosine"],
                        (squares["three_point"] / squares["cosine"]) ** 2)
-    scene = Path(__file__).resolve().parents[1] / "sweeps" / "scenes" / "peristalsis.yaml"
-    m = {k: Model(load_scene(scene, **{"grid.nx": 64, "grid.ny": 64, "time.dt_safety": 0.3, "solver.delta_kernel": k,
+    m = {k: Model(load_scene(PERISTALSIS, **{"grid.nx": 64, "grid.ny": 64, "time.dt_safety": 0.3, "solver.delta_kernel": k,
                                        "solver.fft_planner": "FFTW_ESTIMATE"})) for k in KERNEL_WEIGHT}
     assert m["three_point"].k_eff == pytest.approx(KERNEL_WEIGHT["three_point"] * m["cosine"].k_eff)
     ratio = m["three_point"].dt / m["cosine"].dt
