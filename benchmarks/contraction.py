@@ -13,9 +13,10 @@ requested contraction (linear between the two points around it).
 
 Also one point at 512^2 (one period); Wo = 0.3 and 16 on the `standard`
 grid and twice as fine, at both k_muscle choices; and the scene's own
-`k_muscle: auto` on every grid, 128^2-600^2. Jobs under
-results/bench/contraction-grid/, contraction-fine/, contraction-wo/ and
-contraction-law/ (resumable), cubes results/bench/contraction-*.nc.
+`k_muscle: auto` on every grid, 128^2-600^2 (at Wo = 1 and 0.3), and at
+smaller time steps on two grids. Jobs under results/bench/contraction-grid/,
+contraction-fine/, contraction-wo/, contraction-law/, contraction-law-wo03/
+and contraction-dt/ (resumable), cubes results/bench/contraction-*.nc.
 """
 from __future__ import annotations
 
@@ -89,6 +90,43 @@ LAW_WO03_GRIDS = (512, 128, 256, 384)
 
 def sweep_law_wo03() -> dict:
     return sweep("contraction-law-wo03", {n: ("auto",) for n in LAW_WO03_GRIDS}, wo=0.3, cropped=True)
+
+
+# the `auto` ladder's time step: the default dt_safety 0.6 (the ladder itself) against smaller ones on
+# two grids where tethers set dt (from 384^2 up beams do, and dt is 3-8x smaller): is the ladder's
+# rise and fall a time-step effect?
+DT_SAFETY = {128: (0.3, 0.15, 0.075), 256: (0.3,)}
+
+
+def sweep_dt() -> dict:
+    safeties = sorted({s for v in DT_SAFETY.values() for s in v}, reverse=True)
+    spec = sweep("contraction-dt", {n: ("auto",) for n in DT_SAFETY})
+    spec["grid"]["time.dt_safety"] = safeties
+    spec["exclude"] = [{"nx": [n], "dt_safety": [s for s in safeties if s not in keep]}
+                       for n, keep in DT_SAFETY.items() if set(safeties) - set(keep)]
+    return spec
+
+
+def dt_table(cube, law) -> list[str]:
+    """u_mean of the `auto` ladder's grids at smaller dt_safety ``cube`` against the ladder ``law``
+    (dt_safety 0.6)."""
+    lines = ["", "The `auto` ladder's time step (sweep `contraction-dt`): the same runs at smaller "
+             "`time.dt_safety` than the default 0.6, on two grids where tethers set dt.", "",
+             "| grid | dt_safety | dt (s) | steps | peak contraction per pulse | u_mean | against dt_safety 0.6 |",
+             "|---|---|---|---|---|---|---|"]
+    for n in DT_SAFETY:
+        base = law.sel(mechanism="neuromechanical", nx=n, k_muscle="auto")
+        rows = [(0.6, base)] + [(s, cube.sel(mechanism="neuromechanical", k_muscle="auto", nx=n, dt_safety=s))
+                                for s in DT_SAFETY[n]]
+        for s, x in rows:
+            if str(x.status.values) != "ok":
+                lines.append(f"| {n}² | {s:g} | – | – | {x.status.values} | – | – |")
+                continue
+            rel = float(x.u_mean) / float(base.u_mean) - 1
+            lines.append(f"| {n}² | {s:g} | {float(x.dt):.3g} | {int(x.steps)} | "
+                         f"{', '.join(f'{c:.3f}' for c in x.contraction_pulse.values if np.isfinite(c))} | "
+                         f"{float(x.u_mean):.3f} | {'–' if s == 0.6 else fmt(rel, '{:+.1%}')} |")
+    return lines
 
 
 REFERENCE = ROOT / "results" / "reference" / "neuromechanical_auto_600_wo1.nc"
@@ -201,9 +239,9 @@ def main():
     ap.add_argument("--analyse-only", action="store_true")
     args = ap.parse_args()
     spec, spec_wo, spec_fine, spec_law = sweep(), sweep_wo(), sweep_fine(), sweep_law()
-    spec_law03 = sweep_law_wo03()
+    spec_law03, spec_dt = sweep_law_wo03(), sweep_dt()
     if not args.analyse_only:
-        for s in (spec_law, spec, spec_wo, spec_fine, spec_law03):
+        for s in (spec_law, spec, spec_wo, spec_fine, spec_law03, spec_dt):
             run_sweep(s, results=OUT, n_jobs=args.jobs)
     wo = io.read(gather(spec_wo, results=OUT))
     law = io.read(gather(spec_law, results=OUT))
@@ -212,7 +250,7 @@ def main():
                  io.read(OUT / "coupling-ladder.nc"))
     lines = ["# Contraction and flow against the muscle stiffness, grid by grid", "",
              "Command: `.venv/bin/python benchmarks/contraction.py` (jobs under "
-             "`results/bench/contraction-grid/`, `contraction-fine/`, `contraction-wo/` and `contraction-law/`, cubes `results/bench/contraction-*.nc`; the "
+             "`results/bench/contraction-grid/`, `contraction-fine/`, `contraction-wo/`, `contraction-law/`, `contraction-law-wo03/` and `contraction-dt/`, cubes `results/bench/contraction-*.nc`; the "
              f"k_muscle = {LADDER_K:g} points are the neuromechanical runs of the Wo = 1 ladder, "
              "`results/bench/coupling-ladder.nc`). Neuromechanical, Wo = 1, f = 1 Hz, from rest, "
              "full box, divergence-free coupling, dt auto, one thread per run.", "",
@@ -239,6 +277,7 @@ def main():
     lines += law_table(io.read(gather(spec_law03, results=OUT)),
                        "The same at Wo = 0.3, in the presets' cropped box (sweep `contraction-law-wo03`; "
                        "128 x 80 is `standard`'s grid).")
+    lines += dt_table(io.read(gather(spec_dt, results=OUT)), law)
     lines += ["", f"Womersley extremes, {spec_wo['set']['time.periods']} periods, cropped box (as the presets): "
               f"the fixed k_muscle = {LADDER_K:g} and each grid's k_muscle for {TARGET:g} at Wo = 1; the last column is "
               "u_mean against the 256 x 160 run of the same kind.", "",

@@ -13,7 +13,8 @@ transforms. This benchmark times that fused stage against the solver's own
 (2 forward + 2 inverse real 2D transforms), side by side in one process,
 and checks that both give the same velocity. A second table times the
 stage's transforms laid out two other ways (one plan per component, or
-both components packed into one complex field) against the solver's pair.
+both components packed into one complex field) against the solver's pair,
+and the whole step with per-component plans swapped in against its own.
 
 It is a measurement, not an engine path: the solver does not use it.
 
@@ -186,47 +187,72 @@ def measure(m, rounds=7, min_time=1.5):
     return out
 
 
-def layouts(fl, rounds=7, min_time=1.5):
+class _PerComponent:
+    """One real 2D plan per velocity component of ``src`` -> ``dst`` (2, ...),
+    run in turn: a drop-in for one of the solver's plans batched over both."""
+
+    def __init__(self, src, dst, direction):
+        self.plans = [pyfftw.FFTW(src[c], dst[c], axes=(0, 1), direction=direction,
+                                  flags=("FFTW_MEASURE", "FFTW_DESTROY_INPUT")) for c in range(2)]
+
+    def execute(self):
+        for plan in self.plans:
+            plan.execute()
+
+
+def layouts(m, rounds=7, min_time=1.5):
     """The stage's 2 + 2 real 2D transforms laid out two other ways, each
     against the solver's batched pair (one plan over both components, its
     floor share) timed in turn: one plan per component, and both components
     packed into one complex field (u + i v) with a complex 2D transform each
-    way (the solve would unpack the two spectra from Z(k) and Z(-k))."""
+    way (the solve would unpack the two spectra from Z(k) and Z(-k)). Then
+    the whole step of the warm model ``m`` with its plans swapped for
+    per-component ones, against its own."""
+    fl = m.fluid
     ny, nx = fl.grid.shape
     flags = ("FFTW_MEASURE", "FFTW_DESTROY_INPUT")
     rng = np.random.default_rng(2)
-    r, c = pyfftw.empty_aligned((ny, nx), "f8"), pyfftw.empty_aligned((ny, nx // 2 + 1), "c16")
+    keep = fl.u.copy(), fl.u_half.copy()
+    own = fl._fwd, fl._inv, fl._inv_half
+    split = (_PerComponent(fl._rhs, fl._rhs_hat, "FFTW_FORWARD"), _PerComponent(fl._rhs_hat, fl.u, "FFTW_BACKWARD"),
+             _PerComponent(fl._rhs_hat, fl.u_half, "FFTW_BACKWARD"))
     z, zh = pyfftw.empty_aligned((ny, nx), "c16"), pyfftw.empty_aligned((ny, nx), "c16")
-    one = [pyfftw.FFTW(r, c, axes=(0, 1), flags=flags), pyfftw.FFTW(c, r, axes=(0, 1), direction="FFTW_BACKWARD",
-                                                                   flags=flags)]
     packed = [pyfftw.FFTW(z, zh, axes=(0, 1), flags=flags), pyfftw.FFTW(zh, z, axes=(0, 1),
                                                                        direction="FFTW_BACKWARD", flags=flags)]
-    r[...], z.real[...], z.imag[...] = (rng.standard_normal((ny, nx)) for _ in range(3))
+    z.real[...], z.imag[...] = (rng.standard_normal((ny, nx)) for _ in range(2))
     fl._rhs[...] = rng.standard_normal(fl._rhs.shape)
 
+    def pair(fwd, inv):
+        def run():
+            fwd.execute()
+            inv.execute()
+        return run
+
     batched = floor_share(fl)
+    _, t_batched, split_ratio = interleaved(pair(*split[:2]), batched, min_time, rounds)
+    _, _, packed_ratio = interleaved(pair(*packed), batched, min_time, rounds)
 
-    def split():
-        for _ in range(2):
-            one[0].execute()
-            one[1].execute()
+    def step_with(plans):
+        def run():
+            fl._fwd, fl._inv, fl._inv_half = plans
+            m.step()
+        return run
 
-    def packed_pair():
-        packed[0].execute()
-        packed[1].execute()
-
-    _, t_batched, split_ratio = interleaved(split, batched, min_time, rounds)
-    _, _, packed_ratio = interleaved(packed_pair, batched, min_time, rounds)
-    return dict(n=nx, batched_ms=1e3 * t_batched, split_vs_batched=split_ratio, packed_vs_batched=packed_ratio)
+    fl.u[...], fl.u_half[...] = keep   # the plans' measuring overwrote the fields
+    _, t_step, step_ratio = interleaved(step_with(split), step_with(own), 2 * min_time, rounds)
+    fl._fwd, fl._inv, fl._inv_half = own
+    return dict(n=nx, batched_ms=1e3 * t_batched, split_vs_batched=split_ratio, packed_vs_batched=packed_ratio,
+                step_ms=1e3 * t_step, step_split_vs_batched=step_ratio)
 
 
 def layout_table(ds):
     lines = ["| grid | solver's batched pair (ms) | one plan per component / batched | "
-             "packed complex u + i v / batched |", "|---|---|---|---|"]
+             "packed complex u + i v / batched | step (ms) | step with per-component plans / step |",
+             "|---|---|---|---|---|---|"]
     for i in range(ds.sizes["layout_case"]):
         r = ds.isel(layout_case=i)
         lines.append(f"| {int(r.layout_n)}² | {float(r.batched_ms):.3f} | {float(r.split_vs_batched):.2f} | "
-                     f"{float(r.packed_vs_batched):.2f} |")
+                     f"{float(r.packed_vs_batched):.2f} | {float(r.step_ms):.3f} | {float(r.step_split_vs_batched):.2f} |")
     return "\n".join(lines)
 
 
@@ -257,7 +283,8 @@ def page(ds):
             "A stage's forward and inverse transforms of both velocity components (2 + 2 real 2D "
             "transforms), timed in turn with the solver's own pair of plans, each over both components at "
             "once: as one real plan per component, and as one complex transform of the packed field u + i v "
-            "each way.\n\n" + layout_table(ds) + "\n")
+            "each way; and the whole step (delta coupling) with per-component plans in place of the "
+            "solver's, timed in turn with its own.\n\n" + layout_table(ds) + "\n")
 
 
 def main():
@@ -270,8 +297,8 @@ def main():
         ds = xr.load_dataset(nc)
     else:
         models = [warm_model("peristalsis", n, 1) for n in args.grids]
+        lay = [layouts(m) for m in models]   # first: it steps the warm models, measure() leaves them random
         rows = [r for m in models for r in measure(m)]
-        lay = [layouts(m.fluid) for m in models]
         ds = xr.Dataset({k: ("case", [r[k] for r in rows]) for k in rows[0]}, coords={"case": range(len(rows))})
         for k in lay[0]:
             ds["layout_n" if k == "n" else k] = ("layout_case", [r[k] for r in lay])

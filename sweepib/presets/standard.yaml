@@ -22,7 +22,8 @@
 #   0.80-0.81): 0.808 U against 0.851 U at 600^2 at Wo = 1 (-5.1 %), but this
 #   grid is the ladder's outlier: 144^2-384^2 are +5 to +9 %, and only 512^2
 #   is within 5 % (+0.8 %; 2.8 h per 2-period run on one core;
-#   docs/contraction.md). At Wo = 0.3 +11 % against 512 x 320, whose
+#   docs/contraction.md; not a time-step error: dt / 2 to dt / 8 move it by
+#   at most 2 %). At Wo = 0.3 +11 % against 512 x 320, whose
 #   contraction (0.50-0.52) is still falling; at Wo = 16 the flow scatters
 #   +-15 % per beat (docs/coupling.md): no 5 % claim at either.
 # Time-step error at 128^2: < 0.03 %.
