@@ -269,8 +269,13 @@ def report(cubes, args):
         lines += ["", FIT_NOTE, ""]
         plot(rows, cubes)
         lines += ["![error vs wall time](accuracy.png)", "",
-                  "The dashed curve is the neuromechanical ladder under the divergence-free coupling, its "
-                  "scene's default (docs/coupling.md); the ladders of this page pin the delta coupling.", ""]
+                  "The ladders of this page pin the delta coupling and the cosine kernel (solid). The dashed "
+                  "curve is the neuromechanical ladder under the divergence-free coupling at the fixed "
+                  "k_muscle = 4e3 (docs/coupling.md). The dotted curves are the ladders as the presets run each "
+                  "mechanism: peristalsis and impedance with the 3-point kernel in the cropped box "
+                  "(docs/kernel.md), neuromechanical pumping as its scene runs, divergence-free with "
+                  "k_muscle: auto (docs/contraction.md). A square marks a preset on the curve it runs on "
+                  "(a preset's 64 x 40 or 128 x 80 box has the h of the square ladder's 64² or 128²).", ""]
     if "wo" in cubes:
         c = cubes["wo"]
         lines += [f"## Womersley extremes (grid ladder to {max(WO_GRIDS)}², f = 1 Hz, dt auto)", "",
@@ -405,42 +410,93 @@ def divergence_free_neuromechanical(rows, ref):
                  err=abs(float(c.u_mean.sel(nx=nx)) - u_ref) / abs(u_ref)) for nx in ok if nx != ref]
 
 
+def as_presets_run(rows, ref):
+    """The Wo = 1 ladders run the way the presets run each mechanism, from
+    other benchmarks' cubes: peristalsis and impedance with the 3-point
+    kernel in the presets' cropped box (results/bench/kernel-ladder.nc,
+    kernel-impedance.nc; against this page's 600² runs), and the
+    neuromechanical scene's own k_muscle: auto under the divergence-free
+    coupling (contraction-law.nc; against its own 600² run). {mechanism:
+    points}, each point a dict of nx, wall and err (relative, impedance in
+    units of U); a cube not yet made is left out."""
+    bench = ROOT / "results" / "bench"
+    u_ref = {r["mechanism"]: r["u_mean"] for r in rows if r["nx"] == ref}
+    out = {}
+    for mech, name in (("peristalsis", "kernel-ladder.nc"), ("impedance", "kernel-impedance.nc")):
+        if (bench / name).exists() and mech in u_ref:
+            c = io.read(bench / name).sel(mechanism=mech, delta_kernel="three_point", wo=1.0)
+            scale = 1.0 if mech == "impedance" else abs(u_ref[mech])
+            out[mech] = [dict(nx=int(n), wall=float(c.wall_time.sel(nx=n)),
+                              err=abs(float(c.u_mean.sel(nx=n)) - u_ref[mech]) / scale)
+                         for n in c.nx.values if str(c.status.sel(nx=n).values) == "ok"]
+    if (bench / "contraction-law.nc").exists():
+        c = io.read(bench / "contraction-law.nc").sel(mechanism="neuromechanical", k_muscle="auto")
+        ok = [int(n) for n in c.nx.values if str(c.status.sel(nx=n).values) == "ok"]
+        if ref in ok:
+            u = float(c.u_mean.sel(nx=ref))
+            out["neuromechanical"] = [dict(nx=n, wall=float(c.wall_time.sel(nx=n)),
+                                           err=abs(float(c.u_mean.sel(nx=n)) - u) / abs(u))
+                                      for n in sorted(ok) if n != ref]
+    return out
+
+
 def plot(rows, cubes):
     import matplotlib
 
     from sweepib.plan import known_presets, load_preset
-    presets = {name: int(load_preset(name).get("grid.nx", 0)) for name in known_presets()}
     ref = max(r["nx"] for r in rows)
+    presets = {name: load_preset(name) for name in known_presets()}
+    presets = {k: (int(v.get("grid.nx", 0)), v.get("solver.delta_kernel", "cosine")) for k, v in presets.items()
+               if int(v.get("grid.nx", 0)) != ref}
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, (ax, ax_abs) = plt.subplots(1, 2, figsize=(10, 5.4))
+
+    def mark(a, pts, mech, kernel, key="err"):
+        """A square on each point of ``pts`` where a preset runs ``mech`` as they were run
+        (``kernel`` None: the neuromechanical scene's own settings, whatever the preset's kernel)."""
+        for name, (nx, k) in presets.items():
+            for r in pts:
+                if r["nx"] == nx and (kernel is None or k == kernel):
+                    a.plot(r["wall"], r[key], "s", ms=11, mfc="none", color="k")
+                    a.annotate(name, (r["wall"], r[key]), fontsize=6, xytext=(-6, -14), textcoords="offset points")
+
     # impedance's u_mean is ~0.001-0.007 U and changes sign with the grid: its
     # error is shown in units of U (right), the others relative (left)
     for mech in sorted({r["mechanism"] for r in rows}):
         a, key = (ax_abs, "err_abs") if mech == "impedance" else (ax, "err_mean")
         rr = [r for r in rows if r["mechanism"] == mech and r["nx"] > 0 and r[key] > 0]
-        a.loglog([r["wall"] for r in rr], [r[key] for r in rr], "o-", label=f"{mech} (delta coupling)")
+        a.loglog([r["wall"] for r in rr], [r[key] for r in rr], "o-", label=f"{mech} (delta coupling, cosine kernel)")
         for r in rr:
             a.annotate(f"{r['nx']}", (r["wall"], r[key]), fontsize=7, xytext=(3, 3), textcoords="offset points")
-            if r["nx"] in presets.values():   # the presets at their h (they crop the box; the ladder runs the full box)
-                a.plot(r["wall"], r[key], "s", ms=11, mfc="none", color="k")
+        if mech != "neuromechanical":   # the presets' neuromechanical runs are the scene's (below)
+            mark(a, rr, mech, "cosine", key)
     df = divergence_free_neuromechanical(rows, ref)
     if df:
         ax.loglog([r["wall"] for r in df], [r["err"] for r in df], "o--", color="C3",
-                  label=f"neuromechanical, divergence-free\n(its scene's default; against {df[0]['against']})")
+                  label=f"neuromechanical, divergence-free, k_muscle 4e3\n(against {df[0]['against']})")
         for r in df:
             ax.annotate(f"{r['nx']}", (r["wall"], r["err"]), fontsize=7, xytext=(3, -9), textcoords="offset points")
-            if r["nx"] in presets.values():
-                ax.plot(r["wall"], r["err"], "s", ms=11, mfc="none", color="k")
+    colours = {"peristalsis": "C1", "impedance": "C0", "neuromechanical": "C4"}
+    labels = {"peristalsis": "peristalsis, 3-point kernel, cropped box",
+              "impedance": "impedance, 3-point kernel, cropped box",
+              "neuromechanical": "neuromechanical as its scene runs\n(divergence-free, k_muscle auto; "
+                                 "against its own 600² run)"}
+    for mech, pts in as_presets_run(rows, ref).items():
+        a = ax_abs if mech == "impedance" else ax
+        a.loglog([r["wall"] for r in pts], [r["err"] for r in pts], "^:", color=colours[mech], label=labels[mech])
+        for r in pts:
+            a.annotate(f"{r['nx']}", (r["wall"], r["err"]), fontsize=7, xytext=(3, 3), textcoords="offset points")
+        mark(a, pts, mech, None if mech == "neuromechanical" else "three_point")
     for a in (ax, ax_abs):
-        a.plot([], [], "s", ms=9, mfc="none", color="k",
-               label="presets " + ", ".join(f"{k} ({v}²)" for k, v in presets.items() if v != ref))
+        a.plot([], [], "s", ms=9, mfc="none", color="k", label="a preset's own setting: "
+               + ", ".join(f"{k} ({nx}, {kern})" for k, (nx, kern) in presets.items()))
         a.set_xlabel("wall time per run (s)")
         a.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.16))
     ax.axhline(0.05, color="k", ls=":", lw=0.8)
     ax.set_ylabel("relative error of u_mean")
     ax_abs.set_ylabel("|error of u_mean| (units of U)")
-    fig.suptitle("run time against error (Wo = 1; labels: grid; reference: each mechanism's 600² run)\n"
+    fig.suptitle("run time against error (Wo = 1; labels: grid nx; reference: each mechanism's 600² run)\n"
                  "wall times from a loaded 2-core machine", fontsize=9)
     fig.tight_layout()
     fig.savefig(ROOT / "docs" / "accuracy.png", dpi=110)
