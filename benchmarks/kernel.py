@@ -178,7 +178,7 @@ def stability_rows() -> list[dict]:
 def stability_table(ds) -> str:
     lines = ["| mechanism | grid | kernel | largest stable dt (s) | law (s) | measured / law | auto dt (s) | "
              "auto over 800 steps | 3-point / cosine, measured | law's ratio |", "|---|---|---|---|---|---|---|---|---|---|"]
-    law_ratio = (KERNEL_WEIGHT["cosine"] / KERNEL_WEIGHT["three_point"]) ** 0.5
+    law_ratio = (KERNEL_WEIGHT["cosine"]["tether"] / KERNEL_WEIGHT["three_point"]["tether"]) ** 0.5   # tethers set these
     rows = [ds.isel(case=i) for i in range(ds.sizes["case"])]
     cos = {(str(r.mechanism.values), int(r.nx)): float(r.dt_max) for r in rows if str(r.kernel.values) == "cosine"}
     for r in rows:

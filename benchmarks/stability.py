@@ -140,6 +140,7 @@ def build_scene(p: dict, probe_monitor: bool = True, **extra):
         o["mechanism.k_muscle"] = base.mechanism.params.k_muscle * p["km"]
     if probe_monitor:
         o["monitor.tether_max"] = PROBE_TETHER
+    o.update(p.get("over", {}))   # a point's own settings (benchmarks/stability_defaults.py)
     o.update(extra)
     return load(p["mech"], **o)
 

@@ -53,10 +53,20 @@ A_MUSCLE = 0.45   # an envelope, not a fit: see docs/stability.md
 A_BEAM_DF = 14.0
 # A point's force reaches its own velocity through the kernel's squared
 # weights, (sum phi^2)^2 in 2D: 9/64 for the 4-point kernels (cosine and
-# Peskin's), 1/4 for the 3-point one. Every stiffness weighs that ratio more
-# under the delta coupling's 3-point kernel (docs/kernel.md, the bisection of
-# benchmarks/kernel.py).
-KERNEL_WEIGHT = {"cosine": 1.0, "three_point": 16.0 / 9.0}
+# Peskin's), 1/4 for the 3-point one. So tethers and muscles weigh that ratio,
+# 16/9, more under the delta coupling's 3-point kernel (measured 1.32: its
+# limit is 0.87 of the cosine one's; docs/kernel.md). Springs and beams of
+# tethered walls weigh more still: the narrower kernel passes more of the
+# walls' short modes to the grid, and their limits are 0.55-0.61 and
+# 0.65-0.70 of the cosine kernel's. Their weights, 3.2 and 4.3, put the law
+# at or below every measured limit at ds = h/2 of the map run with the
+# 3-point kernel (benchmarks/stability_defaults.py, docs/stability_defaults.md;
+# with 16/9 `auto` stepped at 0.92 of those limits, and at ds = h/4 past them).
+# Beams of passive walls keep the tethers' weight on A_BEAM_PASSIVE, a
+# long-run weight already 4x A_BEAM (`auto` then at 0.46 of their 200-step
+# limit). The divergence-free coupling uses Peskin's kernel: weights 1.
+KERNEL_WEIGHT = {"cosine": {"tether": 1.0, "spring": 1.0, "beam": 1.0},
+                 "three_point": {"tether": 16.0 / 9.0, "spring": 3.2, "beam": 4.3}}
 
 
 def stable_dt(rho: float, h: float, k: float) -> float:
@@ -81,22 +91,22 @@ def effective_stiffness(forces, h: float, ds: float, k_muscle: float = 0.0,
     mechanism moves whole walls (``moving_walls``: the lumen-keeping
     peristaltic wave); under the divergence-free coupling
     (``divergence_free``) every beam takes ``A_BEAM_DF``. Under the delta
-    coupling the whole is scaled by ``KERNEL_WEIGHT[kernel]`` (the
+    coupling each term is weighed by ``KERNEL_WEIGHT[kernel]`` (the
     divergence-free coupling's Peskin kernel weighs as the cosine one).
     """
+    w = KERNEL_WEIGHT["cosine" if divergence_free else kernel]
     k_tether, k = 0.0, 0.0
     tethered = np.concatenate([f.idx for f in forces if isinstance(f, TargetForce)] + [np.zeros(0, np.int64)])
     for f in forces:
         if isinstance(f, TargetForce) and f.k.size:
             k_tether = max(k_tether, float(f.k.max()))
         elif isinstance(f, SpringForce):
-            k = max(k, A_SPRING * f.k / h ** 2)
+            k = max(k, w["spring"] * A_SPRING * f.k / h ** 2)
         elif isinstance(f, BeamForce):
             passive = moving_walls or not np.isin(f.triples[:, 1], tethered).all()
-            a = A_BEAM_DF if divergence_free else A_BEAM_PASSIVE if passive else A_BEAM
+            a = A_BEAM_DF if divergence_free else w["tether"] * A_BEAM_PASSIVE if passive else w["beam"] * A_BEAM
             k = max(k, a * f.k / h ** 4 * math.sqrt(h / (2 * ds)))
-    weight = 1.0 if divergence_free else KERNEL_WEIGHT[kernel]
-    return weight * max(k, k_tether + A_MUSCLE * k_muscle)
+    return max(k, w["tether"] * (k_tether + A_MUSCLE * k_muscle))
 
 
 def choose_dt(scene, k_eff: float) -> tuple[float, int]:

@@ -232,10 +232,29 @@ def test_stable_step_weighs_the_kernels_self_coupling():
 
     q = np.linspace(0, 1, 7)[:, None] - np.arange(-3, 4)[None, :]
     squares = {"cosine": (phi_reference(q) ** 2).sum(1), "three_point": (three_point_reference(q)[0] ** 2).sum(1)}
-    assert np.allclose(KERNEL_WEIGHT["three_point"] / KERNEL_WEIGHT["cosine"],
-                       (squares["three_point"] / squares["cosine"]) ** 2)
+    tether = {k: w["tether"] for k, w in KERNEL_WEIGHT.items()}
+    assert np.allclose(tether["three_point"] / tether["cosine"], (squares["three_point"] / squares["cosine"]) ** 2)
     m = {k: Model(load_scene(PERISTALSIS, **{"grid.nx": 64, "grid.ny": 64, "time.dt_safety": 0.3, "solver.delta_kernel": k,
                                        "solver.fft_planner": "FFTW_ESTIMATE"})) for k in KERNEL_WEIGHT}
-    assert m["three_point"].k_eff == pytest.approx(KERNEL_WEIGHT["three_point"] * m["cosine"].k_eff)
+    assert m["three_point"].k_eff == pytest.approx(tether["three_point"] * m["cosine"].k_eff)   # tethers set it
     ratio = m["three_point"].dt / m["cosine"].dt
     assert ratio == pytest.approx(0.75, rel=0.01)   # the steps divide the output interval (~300 a sample here)
+
+
+def test_auto_step_holds_stiff_beams_under_the_three_point_kernel():
+    """Stiff beams at ds = h/4 with the 3-point kernel: weighed as tethers
+    (16/9), `dt: auto` stepped past the measured limit and the run diverged
+    within 70 steps (benchmarks/stability_defaults.py); with the beam weight
+    it runs 800 steps. Peristalsis from rest, 64^2, k_beam x 1e5."""
+    from sweepib.model import Model
+    from sweepib.scene import load_scene
+    from sweepib.stability import Monitor
+
+    sc = load_scene(PERISTALSIS, **{"grid.nx": 64, "grid.ny": 64, "structure.ds_factor": 0.25,
+                                    "structure.k_beam": 1e-12, "solver.delta_kernel": "three_point",
+                                    "solver.fft_planner": "FFTW_ESTIMATE", "monitor.tether_max": 0.25})
+    m = Model(sc)
+    mon = Monitor(sc, m)
+    for _ in range(800):
+        m.step()
+        assert mon.check() is None, mon.check().reason
