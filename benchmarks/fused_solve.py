@@ -31,6 +31,7 @@ import ctypes
 import glob
 import os
 import sys
+import time
 from pathlib import Path
 
 import numba
@@ -216,6 +217,11 @@ def layouts(m, rounds=7, min_time=1.5):
     own = fl._fwd, fl._inv, fl._inv_half
     split = (_PerComponent(fl._rhs, fl._rhs_hat, "FFTW_FORWARD"), _PerComponent(fl._rhs_hat, fl.u, "FFTW_BACKWARD"),
              _PerComponent(fl._rhs_hat, fl.u_half, "FFTW_BACKWARD"))
+    t = time.perf_counter()   # the solver's layout, planned harder (`solver.fft_planner: FFTW_PATIENT`)
+    patient = [pyfftw.FFTW(fl._rhs, fl._rhs_hat, axes=(1, 2), flags=("FFTW_PATIENT", "FFTW_DESTROY_INPUT")),
+               pyfftw.FFTW(fl._rhs_hat, fl.u, axes=(1, 2), direction="FFTW_BACKWARD",
+                           flags=("FFTW_PATIENT", "FFTW_DESTROY_INPUT"))]
+    patient_plan_s = time.perf_counter() - t
     z, zh = pyfftw.empty_aligned((ny, nx), "c16"), pyfftw.empty_aligned((ny, nx), "c16")
     packed = [pyfftw.FFTW(z, zh, axes=(0, 1), flags=flags), pyfftw.FFTW(zh, z, axes=(0, 1),
                                                                        direction="FFTW_BACKWARD", flags=flags)]
@@ -231,6 +237,7 @@ def layouts(m, rounds=7, min_time=1.5):
     batched = floor_share(fl)
     _, t_batched, split_ratio = interleaved(pair(*split[:2]), batched, min_time, rounds)
     _, _, packed_ratio = interleaved(pair(*packed), batched, min_time, rounds)
+    _, _, patient_ratio = interleaved(pair(*patient), batched, min_time, rounds)
 
     def step_with(plans):
         def run():
@@ -242,17 +249,19 @@ def layouts(m, rounds=7, min_time=1.5):
     _, t_step, step_ratio = interleaved(step_with(split), step_with(own), 2 * min_time, rounds)
     fl._fwd, fl._inv, fl._inv_half = own
     return dict(n=nx, batched_ms=1e3 * t_batched, split_vs_batched=split_ratio, packed_vs_batched=packed_ratio,
-                step_ms=1e3 * t_step, step_split_vs_batched=step_ratio)
+                step_ms=1e3 * t_step, step_split_vs_batched=step_ratio, patient_vs_batched=patient_ratio,
+                patient_plan_s=patient_plan_s)
 
 
 def layout_table(ds):
     lines = ["| grid | solver's batched pair (ms) | one plan per component / batched | "
-             "packed complex u + i v / batched | step (ms) | step with per-component plans / step |",
-             "|---|---|---|---|---|---|"]
+             "packed complex u + i v / batched | FFTW_PATIENT plans / batched (planning s) | step (ms) | "
+             "step with per-component plans / step |", "|---|---|---|---|---|---|---|"]
     for i in range(ds.sizes["layout_case"]):
         r = ds.isel(layout_case=i)
         lines.append(f"| {int(r.layout_n)}² | {float(r.batched_ms):.3f} | {float(r.split_vs_batched):.2f} | "
-                     f"{float(r.packed_vs_batched):.2f} | {float(r.step_ms):.3f} | {float(r.step_split_vs_batched):.2f} |")
+                     f"{float(r.packed_vs_batched):.2f} | {float(r.patient_vs_batched):.2f} ({float(r.patient_plan_s):.0f}) | "
+                     f"{float(r.step_ms):.3f} | {float(r.step_split_vs_batched):.2f} |")
     return "\n".join(lines)
 
 
@@ -282,8 +291,9 @@ def page(ds):
             "## The same transforms laid out other ways\n\n"
             "A stage's forward and inverse transforms of both velocity components (2 + 2 real 2D "
             "transforms), timed in turn with the solver's own pair of plans, each over both components at "
-            "once: as one real plan per component, and as one complex transform of the packed field u + i v "
-            "each way; and the whole step (delta coupling) with per-component plans in place of the "
+            "once: as one real plan per component, as one complex transform of the packed field u + i v "
+            "each way, and as the solver's own layout planned with FFTW_PATIENT instead of FFTW_MEASURE "
+            "(its planning time in brackets: once per machine, FFTW's wisdom keeps it); and the whole step (delta coupling) with per-component plans in place of the "
             "solver's, timed in turn with its own.\n\n" + layout_table(ds) + "\n")
 
 
