@@ -59,8 +59,8 @@ A_BEAM_DF = 14.0
 # tethered walls weigh more still: the narrower kernel passes more of the
 # walls' short modes to the grid, and their limits are 0.55-0.61 and
 # 0.65-0.70 of the cosine kernel's. Their weights, 3.2 and 4.3, put the law
-# at or below every measured limit at ds = h/2 of the map run with the
-# 3-point kernel (benchmarks/stability_defaults.py, docs/stability_defaults.md;
+# below or within 1.5 % of every measured limit at ds = h/2 of the map run
+# with the 3-point kernel (benchmarks/stability_defaults.py, docs/stability_defaults.md;
 # with 16/9 `auto` stepped at 0.92 of those limits, and at ds = h/4 past them).
 # Beams of passive walls keep the tethers' weight on A_BEAM_PASSIVE, a
 # long-run weight already 4x A_BEAM (`auto` then at 0.46 of their 200-step
