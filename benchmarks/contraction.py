@@ -14,9 +14,10 @@ requested contraction (linear between the two points around it).
 Also one point at 512^2 (one period); Wo = 0.3 and 16 on the `standard`
 grid and twice as fine, at both k_muscle choices; and the scene's own
 `k_muscle: auto` on every grid, 128^2-600^2 (at Wo = 1 and 0.3), and at
-smaller time steps on two grids. Jobs under results/bench/contraction-grid/,
-contraction-fine/, contraction-wo/, contraction-law/, contraction-law-wo03/
-and contraction-dt/ (resumable), cubes results/bench/contraction-*.nc.
+smaller time steps on two grids, and under the delta coupling with the
+3-point kernel. Jobs under results/bench/contraction-grid/,
+contraction-fine/, contraction-wo/, contraction-law/, contraction-law-wo03/,
+contraction-dt/ and contraction-delta3/ (resumable), cubes results/bench/contraction-*.nc.
 """
 from __future__ import annotations
 
@@ -129,6 +130,17 @@ def dt_table(cube, law) -> list[str]:
     return lines
 
 
+# the `auto` ladder under the delta coupling with the 3-point kernel (`standard`'s spreading for
+# peristalsis, which takes its grid error from +35 % to +5 %): does it do the same here?
+DELTA3_GRIDS = (256, 128, 160)
+
+
+def sweep_delta3() -> dict:
+    spec = sweep("contraction-delta3", {n: ("auto",) for n in DELTA3_GRIDS})
+    spec["set"].update({"solver.coupling": "delta", "solver.delta_kernel": "three_point"})
+    return spec
+
+
 REFERENCE = ROOT / "results" / "reference" / "neuromechanical_auto_600_wo1.nc"
 
 
@@ -239,9 +251,9 @@ def main():
     ap.add_argument("--analyse-only", action="store_true")
     args = ap.parse_args()
     spec, spec_wo, spec_fine, spec_law = sweep(), sweep_wo(), sweep_fine(), sweep_law()
-    spec_law03, spec_dt = sweep_law_wo03(), sweep_dt()
+    spec_law03, spec_dt, spec_delta3 = sweep_law_wo03(), sweep_dt(), sweep_delta3()
     if not args.analyse_only:
-        for s in (spec_law, spec, spec_wo, spec_fine, spec_law03, spec_dt):
+        for s in (spec_law, spec, spec_wo, spec_fine, spec_law03, spec_dt, spec_delta3):
             run_sweep(s, results=OUT, n_jobs=args.jobs)
     wo = io.read(gather(spec_wo, results=OUT))
     law = io.read(gather(spec_law, results=OUT))
@@ -250,7 +262,7 @@ def main():
                  io.read(OUT / "coupling-ladder.nc"))
     lines = ["# Contraction and flow against the muscle stiffness, grid by grid", "",
              "Command: `.venv/bin/python benchmarks/contraction.py` (jobs under "
-             "`results/bench/contraction-grid/`, `contraction-fine/`, `contraction-wo/`, `contraction-law/`, `contraction-law-wo03/` and `contraction-dt/`, cubes `results/bench/contraction-*.nc`; the "
+             "`results/bench/contraction-grid/`, `contraction-fine/`, `contraction-wo/`, `contraction-law/`, `contraction-law-wo03/`, `contraction-dt/` and `contraction-delta3/`, cubes `results/bench/contraction-*.nc`; the "
              f"k_muscle = {LADDER_K:g} points are the neuromechanical runs of the Wo = 1 ladder, "
              "`results/bench/coupling-ladder.nc`). Neuromechanical, Wo = 1, f = 1 Hz, from rest, "
              "full box, divergence-free coupling, dt auto, one thread per run.", "",
@@ -278,6 +290,10 @@ def main():
                        "The same at Wo = 0.3, in the presets' cropped box (sweep `contraction-law-wo03`; "
                        "128 x 80 is `standard`'s grid).")
     lines += dt_table(io.read(gather(spec_dt, results=OUT)), law)
+    lines += law_table(io.read(gather(spec_delta3, results=OUT)),
+                       "The Wo = 1 `auto` ladder under the delta coupling with the 3-point kernel (sweep "
+                       "`contraction-delta3`); against its own finest grid, 256²; the divergence-free 600² run "
+                       f"gives {float(law.sel(mechanism='neuromechanical', k_muscle='auto', nx=600).u_mean):.3f} U.")
     lines += ["", f"Womersley extremes, {spec_wo['set']['time.periods']} periods, cropped box (as the presets): "
               f"the fixed k_muscle = {LADDER_K:g} and each grid's k_muscle for {TARGET:g} at Wo = 1; the last column is "
               "u_mean against the 256 x 160 run of the same kind.", "",
