@@ -77,7 +77,7 @@ def sweep_fine() -> dict:
 # the scene's own k_muscle ('auto': the law this script fits, sweepib.mechanisms.neuromechanical) on
 # every grid, 2 periods: the ladder at the requested contraction. On 2 cores the 600^2 job (about
 # 4 h) starts at once and the others (about 2 h in all, cheapest first) run beside it.
-LAW_GRIDS = (600, 128, 144, 160, 256, 384, 512)
+LAW_GRIDS = (600, 128, 144, 160, 256, 384, 512, 64)   # 64^2: the `quick` preset's h
 
 
 def sweep_law() -> dict:

@@ -3,8 +3,8 @@
 # Measured u_mean error at Wo = 1 (grid ladder, docs/accuracy.md): peristalsis
 # -39 % against the 600^2 reference; neuromechanical (k_muscle auto: 13700
 # here, extrapolated below the law's 128^2-512^2; peak contraction 0.83 and
-# 0.76) 0.271 U against 0.851 U at 600^2 (0.858 at 512^2) on the same-scene
-# ladder of docs/contraction.md: -68 % (at the former fixed k_muscle = 4e3 it was
+# 0.77) 0.277 U against 0.851 U at 600^2 (0.858 at 512^2) on the same-scene
+# ladder of docs/contraction.md (its 64^2 run): -68 % (at the former fixed k_muscle = 4e3 it was
 # 0.186 U, -85 % against that ladder's limit; the pericardial gap is 3
 # cells); impedance |du| = 0.0008 U (its net flow is zero within ~0.005 U at
 # every grid).
