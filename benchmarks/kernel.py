@@ -21,8 +21,8 @@ conditions. This benchmark measures, under the delta coupling:
   0.005 U. Sweep `kernel-impedance`.
 - ``stability``: the largest stable step of each kernel (the bisection of
   benchmarks/stability.py, 200-step probes from rest) where tethers and
-  passive beams set it, against the law's ratio (3/4: the kernel weight of
-  sweepib/stability.py), and `dt: auto` run for 4 x 200 steps.
+  passive beams set it, against the law's ratio (the tethers' kernel weight
+  of sweepib/stability.py), and `dt: auto` run for 4 x 200 steps.
 
     .venv/bin/python benchmarks/kernel.py [--parts ladder settled impedance stability] [--jobs 2]
     .venv/bin/python benchmarks/kernel.py --analyse-only
@@ -221,8 +221,10 @@ def main():
             "Peristalsis, delta coupling, 2 periods from rest, the presets' cropped box (5e-4 x 3.125e-4 m), "
             "dt auto, f = 1 Hz, one thread per run, two runs at a time. Errors are against the cosine-kernel "
             "600² reference of docs/accuracy.md at each Wo (full box; the crop moves u_mean by <= 1.5 %, "
-            "docs/skips.md). `steps` compares the steps the two kernels took (the 3-point law's step is 3/4 "
-            "of the cosine one's where stiffness, not the CFL cap, sets it).", "",
+            "docs/skips.md). `steps` compares the steps the two kernels took: these runs (2026-12-17) took "
+            "the law's first 3-point step, 3/4 of the cosine one's where stiffness, not the CFL cap, sets it "
+            "(tether weight 16/9); the law now takes the measured 1.36, a step 0.86 of the cosine one's "
+            "(docs/stability_defaults.md), which moves u_mean by the time-step error alone.", "",
             ladder_table(cubes["ladder"]), ""]
     if cubes["settled"] is not None:
         page += ["## Settled flow at Wo = 16", "",

@@ -53,20 +53,23 @@ A_MUSCLE = 0.45   # an envelope, not a fit: see docs/stability.md
 A_BEAM_DF = 14.0
 # A point's force reaches its own velocity through the kernel's squared
 # weights, (sum phi^2)^2 in 2D: 9/64 for the 4-point kernels (cosine and
-# Peskin's), 1/4 for the 3-point one. So tethers and muscles weigh that ratio,
-# 16/9, more under the delta coupling's 3-point kernel (measured 1.32: its
-# limit is 0.87 of the cosine one's; docs/kernel.md). Springs and beams of
-# tethered walls weigh more still: the narrower kernel passes more of the
-# walls' short modes to the grid, and their limits are 0.55-0.61 and
-# 0.65-0.70 of the cosine kernel's. Their weights, 3.2 and 4.3, put the law
-# below or within 1.5 % of every measured limit at ds = h/2 of the map run
-# with the 3-point kernel (benchmarks/stability_defaults.py, docs/stability_defaults.md;
-# with 16/9 `auto` stepped at 0.92 of those limits, and at ds = h/4 past them).
-# Beams of passive walls keep the tethers' weight on A_BEAM_PASSIVE, a
-# long-run weight already 4x A_BEAM (`auto` then at 0.46 of their 200-step
-# limit). The divergence-free coupling uses Peskin's kernel: weights 1.
+# Peskin's), 1/4 for the 3-point one, so under the delta coupling's 3-point
+# kernel a tether weighs at most 16/9 more. Measured, less: its limit is
+# 0.868-0.873 of the cosine kernel's wherever tethers set the step (the map
+# run with the 3-point kernel, benchmarks/stability_defaults.py,
+# docs/stability_defaults.md), and 1.36, the envelope over those points,
+# puts the law at or below each of them (16/9 stepped `auto` at 0.52 of the
+# limit; docs/kernel.md). Tethers and muscles take it. Springs and beams of
+# tethered walls weigh more: the narrower kernel passes more of the walls'
+# short modes to the grid, and their limits are 0.55-0.61 and 0.65-0.70 of
+# the cosine kernel's. Their weights, 3.2 and 4.3, put the law below or
+# within 1.5 % of every limit at ds = h/2 of that map (with the tethers'
+# weight `auto` stepped at 0.80-0.92 of those limits, and at ds = h/4 past
+# them). Beams of passive walls take the tethers' weight on A_BEAM_PASSIVE,
+# a long-run weight already 4x A_BEAM. The divergence-free coupling uses
+# Peskin's kernel: weights 1.
 KERNEL_WEIGHT = {"cosine": {"tether": 1.0, "spring": 1.0, "beam": 1.0},
-                 "three_point": {"tether": 16.0 / 9.0, "spring": 3.2, "beam": 4.3}}
+                 "three_point": {"tether": 1.36, "spring": 3.2, "beam": 4.3}}
 
 
 def stable_dt(rho: float, h: float, k: float) -> float:

@@ -222,28 +222,33 @@ def test_kernel_choice_is_validated_and_the_divergence_free_stencil_stays_peskin
     assert m["three_point"]._at_X.D is not None and m["three_point"].dt == m["cosine"].dt
 
 
-def test_stable_step_weighs_the_kernels_self_coupling():
-    """A point's force reaches its own velocity through (sum phi^2)^2: the
-    law's kernel weight is that ratio (the measured limits: docs/kernel.md),
-    and `dt: auto` (below the CFL cap) scales by its inverse square root."""
+def test_stable_step_weighs_tethers_below_the_kernels_self_coupling():
+    """A point's force reaches its own velocity through (sum phi^2)^2, which
+    bounds how much more a tether weighs under the 3-point kernel (16/9); the
+    law's measured weight (docs/stability_defaults.md) lies below that bound,
+    and where tethers set it `dt: auto` (below the CFL cap) scales by its
+    inverse square root."""
     from sweepib.model import Model
     from sweepib.scene import load_scene
     from sweepib.stability import KERNEL_WEIGHT
 
     q = np.linspace(0, 1, 7)[:, None] - np.arange(-3, 4)[None, :]
     squares = {"cosine": (phi_reference(q) ** 2).sum(1), "three_point": (three_point_reference(q)[0] ** 2).sum(1)}
+    bound = (squares["three_point"] / squares["cosine"]) ** 2
+    assert np.allclose(bound, 16 / 9)
     tether = {k: w["tether"] for k, w in KERNEL_WEIGHT.items()}
-    assert np.allclose(tether["three_point"] / tether["cosine"], (squares["three_point"] / squares["cosine"]) ** 2)
+    assert tether["cosine"] == 1.0 and 1.0 < tether["three_point"] <= 16 / 9
     m = {k: Model(load_scene(PERISTALSIS, **{"grid.nx": 64, "grid.ny": 64, "time.dt_safety": 0.3, "solver.delta_kernel": k,
                                        "solver.fft_planner": "FFTW_ESTIMATE"})) for k in KERNEL_WEIGHT}
     assert m["three_point"].k_eff == pytest.approx(tether["three_point"] * m["cosine"].k_eff)   # tethers set it
     ratio = m["three_point"].dt / m["cosine"].dt
-    assert ratio == pytest.approx(0.75, rel=0.01)   # the steps divide the output interval (~300 a sample here)
+    # the steps divide the output interval (~300 a sample here)
+    assert ratio == pytest.approx(tether["three_point"] ** -0.5, rel=0.01)
 
 
 def test_auto_step_holds_stiff_beams_under_the_three_point_kernel():
     """Stiff beams at ds = h/4 with the 3-point kernel: weighed as tethers
-    (16/9), `dt: auto` stepped past the measured limit and the run diverged
+    were then (16/9), `dt: auto` stepped past the measured limit and the run diverged
     within 70 steps (benchmarks/stability_defaults.py); with the beam weight
     it runs 800 steps. Peristalsis from rest, 64^2, k_beam x 1e5."""
     from sweepib.model import Model

@@ -6,7 +6,7 @@
 # The delta coupling (peristalsis, impedance) takes Roma et al.'s 3-point
 # kernel here (the scenes and `paper` keep the SPEC's cosine one): on this
 # grid it takes peristalsis from +35 % to +5.3 % at Wo = 1 and from +37 % to
-# +1.5 % at Wo = 0.3 against the 600^2 references, at 4/3 the steps
+# +1.5 % at Wo = 0.3 against the 600^2 references, at 1.17x the steps
 # (docs/kernel.md). Neuromechanical runs use the divergence-free coupling
 # (set in sweeps/scenes/neuromechanical.yaml), whose Peskin kernel the key
 # does not change.
