@@ -224,7 +224,8 @@ def main():
             "docs/skips.md). `steps` compares the steps the two kernels took: these runs (2026-12-17) took "
             "the law's first 3-point step, 3/4 of the cosine one's where stiffness, not the CFL cap, sets it "
             "(tether weight 16/9); the law now takes the measured 1.36, a step 0.86 of the cosine one's "
-            "(docs/stability_defaults.md), which moves u_mean by the time-step error alone.", "",
+            "(docs/stability_defaults.md), which moved `standard`'s peristalsis u_mean by at most 0.3 % at "
+            "Wo <= 4 and 2 % at Wo 16 (docs/performance.md).", "",
             ladder_table(cubes["ladder"]), ""]
     if cubes["settled"] is not None:
         page += ["## Settled flow at Wo = 16", "",
