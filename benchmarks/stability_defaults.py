@@ -61,7 +61,7 @@ def design(quick=False) -> dict[str, list[dict]]:
     tp = [dict(p, over={"solver.delta_kernel": "three_point"}) for p in pts if p["mech"] != N]
     df, seen = [], set()
     for p in pts:
-        if p["slice"] not in DF_SLICES or (p["mech"] != N and p["mech"] != "peristalsis"):
+        if p["slice"] not in DF_SLICES or p["mech"] not in (N, "peristalsis"):
             continue
         q = dict(p, mech=N, t0=0.0, c=sb.DEFAULTS["c"],
                  span=sb.MUSCLE_SPAN if p["slice"] in ONSET_SLICES else p["span"])

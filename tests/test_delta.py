@@ -262,4 +262,5 @@ def test_auto_step_holds_stiff_beams_under_the_three_point_kernel():
     mon = Monitor(sc, m)
     for _ in range(800):
         m.step()
-        assert mon.check() is None, mon.check().reason
+        failure = mon.check()
+        assert failure is None, failure.reason
