@@ -15,9 +15,11 @@ Also one point at 512^2 (one period); Wo = 0.3 and 16 on the `standard`
 grid and twice as fine, at both k_muscle choices; and the scene's own
 `k_muscle: auto` on every grid, 128^2-600^2 (at Wo = 1 and 0.3), and at
 smaller time steps on two grids, and under the delta coupling with the
-3-point kernel. Jobs under results/bench/contraction-grid/,
-contraction-fine/, contraction-wo/, contraction-law/, contraction-law-wo03/,
-contraction-dt/ and contraction-delta3/ (resumable), cubes results/bench/contraction-*.nc.
+3-point kernel; and where along the heart, and for how long, each grid of the
+`auto` ladder closes it (from the runs' kymographs). Jobs under
+results/bench/contraction-grid/, contraction-fine/, contraction-wo/,
+contraction-law/, contraction-law-wo03/, contraction-dt/, contraction-delta3/,
+contraction-closure/ and contraction-same-k/ (resumable), cubes results/bench/contraction-*.nc.
 """
 from __future__ import annotations
 
@@ -93,6 +95,16 @@ def sweep_law_wo03() -> dict:
     return sweep("contraction-law-wo03", {n: ("auto",) for n in LAW_WO03_GRIDS}, wo=0.3, cropped=True)
 
 
+# the `auto` ladder's grids whose jobs folder kept no kymograph (the `gap` of each run, which the
+# cubes do not gather): rerun to compare where and for how long each grid closes the heart
+# (`profile`); 512^2 (2.8 h) is not rerun
+CLOSURE_GRIDS = (384, 128, 256)
+
+
+def sweep_closure() -> dict:
+    return sweep("contraction-closure", {n: ("auto",) for n in CLOSURE_GRIDS})
+
+
 # the `auto` ladder's time step: the default dt_safety 0.6 (the ladder itself) against smaller ones on
 # two grids where tethers set dt (from 384^2 up beams do, and dt is 3-8x smaller): is the ladder's
 # rise and fall a time-step effect?
@@ -154,6 +166,89 @@ def keep_reference(law) -> None:
     run = OUT / "contraction-law" / "jobs" / f"{str(c.job.values)}.nc"
     if str(c.status.values) == "ok" and run.exists():
         shutil.copyfile(run, REFERENCE)
+
+
+# where and for how long each grid of the `auto` ladder closes the heart, from its runs' kymographs
+# (`gap` at every heart station, in the job files, not the cubes): the second period's peak
+# contraction at stations s / L from the inflow end, and the part of the heart's length x period
+# contracted by at least CLOSED. Kept in PROFILE (tracked), so a clone without the jobs folders
+# rebuilds the table; a run whose job file is gone keeps its kept row. Besides the ladder, the
+# `standard` grid at the finest grid's k_muscle (SAME_K): the same muscle on both grids.
+PROFILE_S = (0.1, 0.3, 0.5, 0.7, 0.9)
+CLOSED = 0.5
+PROFILE = OUT / "contraction-profile.nc"
+SAME_K = {128: (float(f"{k_muscle_auto(5e-4 / 600):.3g}"),)}
+
+
+def sweep_same_k() -> dict:
+    return sweep("contraction-same-k", SAME_K)
+
+
+def profile(run) -> dict:
+    """The second period's metrics of one run (a job file's dataset) under the names of PROFILE."""
+    t, c = run.time.values, 1.0 - run.gap.values
+    c = c[(t > 1.0) & (t <= 2.0)]
+    at = [int(round(s * (c.shape[1] - 1))) for s in PROFILE_S]
+    return {"u_pulse2": float(run.u_pulse.values[1]), "contraction2": float(run.contraction_pulse.values[1]),
+            "peak_at": c.max(axis=0)[at], "closed": float((c >= CLOSED).mean()),
+            "mean_contraction": float(c.mean())}
+
+
+def profile_cube(cubes):
+    """PROFILE over the runs of the neuromechanical cubes ``cubes`` ({sweep name: cube over nx and
+    k_muscle}), one row per (nx, k_muscle), from the job files still there and the kept rows of
+    PROFILE for the rest; the kept cube if no job file is there."""
+    import xarray as xr
+
+    kept = io.read(PROFILE) if PROFILE.exists() else None
+    rows = {} if kept is None else {(int(r.nx), str(r.k_muscle.values)): {k: r[k].values for k in kept.data_vars}
+                                    for r in (kept.isel(run=i) for i in range(kept.sizes["run"]))}
+    new = {}
+    for name, cube in cubes.items():
+        for n in cube.nx.values:
+            for k in cube.k_muscle.values:
+                x = cube.sel(mechanism="neuromechanical", k_muscle=k, nx=n)
+                run = OUT / name / "jobs" / f"{str(x.job.values)}.nc"
+                if str(x.status.values) == "ok" and run.exists():
+                    new[(int(n), str(k))] = profile(io.read(run))
+    if not new:
+        return kept
+    rows.update(new)
+    keys = sorted(rows, key=lambda r: (r[1] != "auto", r[0]))
+    prof = xr.Dataset({v: (("run", "s") if v == "peak_at" else ("run",), np.array([rows[r][v] for r in keys]))
+                       for v in rows[keys[0]]},
+                      coords={"nx": ("run", [r[0] for r in keys]), "k_muscle": ("run", [r[1] for r in keys]),
+                              "s": list(PROFILE_S)})
+    prof.attrs["closed"] = CLOSED
+    prof.to_netcdf(PROFILE)
+    return prof
+
+
+def profile_table(prof, ref=600) -> list[str]:
+    """The table of PROFILE ``prof``: u against the `auto` grid ``ref``'s second period."""
+    if prof is None:
+        return []
+    lx = load_scene(SCENE).grid.lx
+    lines = ["", "Where and for how long the heart closes: the second period of the `auto` ladder's runs "
+             "(sweeps `contraction-law` and `contraction-closure`) and of the `standard` grid at the finest "
+             "grid's k_muscle (sweep `contraction-same-k`), from each run's kymograph (kept in "
+             "`results/bench/contraction-profile.nc`). Contraction = 1 − gap / d; its peak at stations s / L "
+             f"from the inflow end (the pacemaker is at 0.2); closed = the part of the heart's length x period "
+             f"contracted by ≥ {CLOSED:g}.", "",
+             "| grid | k_muscle | peak contraction | peak at s / L = " + ", ".join(f"{s:g}" for s in PROFILE_S)
+             + " | closed | mean contraction | u, period 2 | against " + f"{ref}² | u / closed |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    is_ref = (prof.nx == ref) & (prof.k_muscle == "auto")
+    u_ref = float(prof.u_pulse2[is_ref][0]) if bool(is_ref.any()) else np.nan
+    for i in range(prof.sizes["run"]):
+        x = prof.isel(run=i)
+        n, k, u = int(x.nx), str(x.k_muscle.values), float(x.u_pulse2)
+        kk = f"{k_muscle_auto(lx / n):g} (auto)" if k == "auto" else f"{float(k):g}"
+        lines.append(f"| {n}² | {kk} | {float(x.contraction2):.3f} | "
+                     f"{', '.join(f'{v:.2f}' for v in x.peak_at.values)} | {float(x.closed):.3f} | "
+                     f"{float(x.mean_contraction):.3f} | {u:.3f} | "
+                     f"{'–' if bool(is_ref[i]) else fmt(u / u_ref - 1, '{:+.1%}')} | {u / float(x.closed):.1f} |")
+    return lines
 
 
 # k_muscle for a peak contraction of 0.80 at Wo = 1 (the table this script writes, rounded) on the
@@ -231,17 +326,23 @@ def law_table(cube, title) -> list[str]:
     runs = {int(n): cube.sel(mechanism="neuromechanical", nx=n, k_muscle="auto") for n in sorted(cube.nx.values)}
     done = [n for n, x in runs.items() if str(x.status.values) == "ok"]
     lines = ["", title, "",
-             "| grid | k_muscle | peak contraction per pulse | u_mean | against the finest | wall (s) |",
-             "|---|---|---|---|---|---|"]
+             "| grid | k_muscle | peak contraction per pulse | u_mean | against the finest | u per period | "
+             "each period against the finest | wall (s) |",
+             "|---|---|---|---|---|---|---|---|"]
     for n, x in runs.items():
         k = f"{k_muscle_auto(lx / n):g}"
         name = f"{n}²" if int(x.ny) == n else f"{n} x {int(x.ny)}"
         if n not in done:
-            lines.append(f"| {name} | {k} | {x.status.values} | – | – | – |")
+            lines.append(f"| {name} | {k} | {x.status.values} | – | – | – | – | – |")
             continue
-        rel = float(x.u_mean) / float(runs[done[-1]].u_mean) - 1
+        fine = runs[done[-1]]
+        rel = float(x.u_mean) / float(fine.u_mean) - 1
+        up, up_fine = x.u_pulse.values, fine.u_pulse.values
+        per = ", ".join(fmt(a / b - 1, "{:+.1%}") for a, b in zip(up, up_fine) if np.isfinite(a))
         lines.append(f"| {name} | {k} | {', '.join(f'{c:.3f}' for c in x.contraction_pulse.values if np.isfinite(c))} "
-                     f"| {float(x.u_mean):.3f} | {'–' if n == done[-1] else fmt(rel, '{:+.1%}')} | {float(x.wall_time):.0f} |")
+                     f"| {float(x.u_mean):.3f} | {'–' if n == done[-1] else fmt(rel, '{:+.1%}')} | "
+                     f"{', '.join(f'{u:.3f}' for u in up if np.isfinite(u))} | {'–' if n == done[-1] else per} | "
+                     f"{float(x.wall_time):.0f} |")
     return lines
 
 
@@ -252,8 +353,9 @@ def main():
     args = ap.parse_args()
     spec, spec_wo, spec_fine, spec_law = sweep(), sweep_wo(), sweep_fine(), sweep_law()
     spec_law03, spec_dt, spec_delta3 = sweep_law_wo03(), sweep_dt(), sweep_delta3()
+    spec_closure, spec_same_k = sweep_closure(), sweep_same_k()
     if not args.analyse_only:
-        for s in (spec_law, spec, spec_wo, spec_fine, spec_law03, spec_dt, spec_delta3):
+        for s in (spec_law, spec, spec_wo, spec_fine, spec_law03, spec_dt, spec_delta3, spec_closure, spec_same_k):
             run_sweep(s, results=OUT, n_jobs=args.jobs)
     wo = io.read(gather(spec_wo, results=OUT))
     law = io.read(gather(spec_law, results=OUT))
@@ -262,7 +364,7 @@ def main():
                  io.read(OUT / "coupling-ladder.nc"))
     lines = ["# Contraction and flow against the muscle stiffness, grid by grid", "",
              "Command: `.venv/bin/python benchmarks/contraction.py` (jobs under "
-             "`results/bench/contraction-grid/`, `contraction-fine/`, `contraction-wo/`, `contraction-law/`, `contraction-law-wo03/`, `contraction-dt/` and `contraction-delta3/`, cubes `results/bench/contraction-*.nc`; the "
+             "`results/bench/contraction-grid/`, `contraction-fine/`, `contraction-wo/`, `contraction-law/`, `contraction-law-wo03/`, `contraction-dt/`, `contraction-delta3/`, `contraction-closure/` and `contraction-same-k/`, cubes `results/bench/contraction-*.nc`; the "
              f"k_muscle = {LADDER_K:g} points are the neuromechanical runs of the Wo = 1 ladder, "
              "`results/bench/coupling-ladder.nc`). Neuromechanical, Wo = 1, f = 1 Hz, from rest, "
              "full box, divergence-free coupling, dt auto, one thread per run.", "",
@@ -286,6 +388,8 @@ def main():
                   f"{k_inf:.0f} + {amp:.0f} (nx / 256)^-{p:.2f} N/m^3 for the full 5e-4 m box (h = 5e-4 m / nx)."]
     lines += law_table(law, "The scene's own k_muscle, `auto` (the law above, to 3 figures, as sweepib applies it), "
                        "2 periods: the Wo = 1 ladder at the requested contraction (sweep `contraction-law`).")
+    lines += profile_table(profile_cube({"contraction-law": law, **{s["name"]: io.read(gather(s, results=OUT))
+                                                                     for s in (spec_closure, spec_same_k)}}))
     lines += law_table(io.read(gather(spec_law03, results=OUT)),
                        "The same at Wo = 0.3, in the presets' cropped box (sweep `contraction-law-wo03`; "
                        "128 x 80 is `standard`'s grid).")
