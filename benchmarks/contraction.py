@@ -13,13 +13,14 @@ requested contraction (linear between the two points around it).
 
 Also one point at 512^2 (one period); Wo = 0.3 and 16 on the `standard`
 grid and twice as fine, at both k_muscle choices; and the scene's own
-`k_muscle: auto` on every grid, 128^2-600^2 (at Wo = 1 and 0.3), and at
+`k_muscle: auto` on every grid, 128^2-600^2 (at Wo = 1 and 0.3; at Wo = 1
+also as `standard` runs it, cropped box and 4 periods, to 384 x 240), and at
 smaller time steps on two grids, and under the delta coupling with the
 3-point kernel; and where along the heart, and for how long, each grid of the
 `auto` ladder closes it (from the runs' kymographs). Jobs under
 results/bench/contraction-grid/, contraction-fine/, contraction-wo/,
 contraction-law/, contraction-law-wo03/, contraction-dt/, contraction-delta3/,
-contraction-closure/ and contraction-same-k/ (resumable), cubes results/bench/contraction-*.nc.
+contraction-closure/, contraction-same-k/ and contraction-law-4p/ (resumable), cubes results/bench/contraction-*.nc.
 """
 from __future__ import annotations
 
@@ -93,6 +94,15 @@ LAW_WO03_GRIDS = (512, 128, 256, 384)
 
 def sweep_law_wo03() -> dict:
     return sweep("contraction-law-wo03", {n: ("auto",) for n in LAW_WO03_GRIDS}, wo=0.3, cropped=True)
+
+
+# the `auto` ladder at Wo = 1 as `standard` runs it: the presets' cropped box, 4 periods (128 x 80 is
+# `standard`'s grid): do the later periods keep the second period's agreement?
+LAW_4P_GRIDS = (384, 128, 256)
+
+
+def sweep_law_4p() -> dict:
+    return sweep("contraction-law-4p", {n: ("auto",) for n in LAW_4P_GRIDS}, periods=4, cropped=True)
 
 
 # the `auto` ladder's grids whose jobs folder kept no kymograph (the `gap` of each run, which the
@@ -353,9 +363,10 @@ def main():
     args = ap.parse_args()
     spec, spec_wo, spec_fine, spec_law = sweep(), sweep_wo(), sweep_fine(), sweep_law()
     spec_law03, spec_dt, spec_delta3 = sweep_law_wo03(), sweep_dt(), sweep_delta3()
-    spec_closure, spec_same_k = sweep_closure(), sweep_same_k()
+    spec_closure, spec_same_k, spec_law4 = sweep_closure(), sweep_same_k(), sweep_law_4p()
     if not args.analyse_only:
-        for s in (spec_law, spec, spec_wo, spec_fine, spec_law03, spec_dt, spec_delta3, spec_closure, spec_same_k):
+        for s in (spec_law, spec, spec_wo, spec_fine, spec_law03, spec_dt, spec_delta3, spec_closure, spec_same_k,
+                  spec_law4):
             run_sweep(s, results=OUT, n_jobs=args.jobs)
     wo = io.read(gather(spec_wo, results=OUT))
     law = io.read(gather(spec_law, results=OUT))
@@ -364,7 +375,7 @@ def main():
                  io.read(OUT / "coupling-ladder.nc"))
     lines = ["# Contraction and flow against the muscle stiffness, grid by grid", "",
              "Command: `.venv/bin/python benchmarks/contraction.py` (jobs under "
-             "`results/bench/contraction-grid/`, `contraction-fine/`, `contraction-wo/`, `contraction-law/`, `contraction-law-wo03/`, `contraction-dt/`, `contraction-delta3/`, `contraction-closure/` and `contraction-same-k/`, cubes `results/bench/contraction-*.nc`; the "
+             "`results/bench/contraction-grid/`, `contraction-fine/`, `contraction-wo/`, `contraction-law/`, `contraction-law-wo03/`, `contraction-dt/`, `contraction-delta3/`, `contraction-closure/`, `contraction-same-k/` and `contraction-law-4p/`, cubes `results/bench/contraction-*.nc`; the "
              f"k_muscle = {LADDER_K:g} points are the neuromechanical runs of the Wo = 1 ladder, "
              "`results/bench/coupling-ladder.nc`). Neuromechanical, Wo = 1, f = 1 Hz, from rest, "
              "full box, divergence-free coupling, dt auto, one thread per run.", "",
@@ -393,6 +404,9 @@ def main():
     lines += law_table(io.read(gather(spec_law03, results=OUT)),
                        "The same at Wo = 0.3, in the presets' cropped box (sweep `contraction-law-wo03`; "
                        "128 x 80 is `standard`'s grid).")
+    lines += law_table(io.read(gather(spec_law4, results=OUT)),
+                       "Wo = 1 as `standard` runs it: the presets' cropped box, 4 periods (sweep "
+                       "`contraction-law-4p`; 128 x 80 is `standard`'s grid).")
     lines += dt_table(io.read(gather(spec_dt, results=OUT)), law)
     lines += law_table(io.read(gather(spec_delta3, results=OUT)),
                        "The Wo = 1 `auto` ladder under the delta coupling with the 3-point kernel (sweep "
