@@ -18,18 +18,18 @@
 # - impedance: |du| <= 0.005 U at Wo <= 1 (its net flow is zero there); at
 #   Wo = 16 -0.086 U here against -0.045 U on 256 x 160 (cosine kernel
 #   -0.014 and -0.055 U);
-# - neuromechanical (k_muscle auto, 5780 here; every grid contracts
-#   0.80-0.81): at Wo = 1 0.808 U over 2 periods against 0.851 U at 600^2
-#   (-5.1 %), but as run here (4 periods) 0.786 U: -7.6 % against 600^2's
-#   2 periods, -10.8 % against 384 x 240's 4 (itself +4 % on 600^2), so
-#   about -8 %. The -5 % of 2 periods is a cancellation: the law's stiffer
-#   muscle closes twice as much of the heart as at 600^2, and this grid
-#   pumps half as much per closure (docs/contraction.md; not a time-step
-#   error: dt / 2 to dt / 8 move it by at most 2 %). 256^2 and 384^2 are
-#   +4 to +5 % in the second period; only 512^2 is within 1 % (2.8 h per
-#   2-period run on one core). At Wo = 0.3 +11 % against 512 x 320 (second period
-#   -3.6 %), whose contraction (0.50-0.52) is still falling; at Wo = 16 the
-#   flow scatters +-15 % per beat (docs/coupling.md): no 5 % claim at either.
+# - neuromechanical (k_muscle auto, 5780 here; every grid contracts 0.80-0.81):
+#   at Wo = 1 0.808 U over 2 periods against 0.851 U at 600^2 (-5.1 %), but as
+#   run here (4 periods) 0.786 U: -7.6 % against 600^2's 2 periods, -10.8 %
+#   against 384 x 240's 4 (itself +4 % on 600^2), so about -8 %. The -5 % of 2
+#   periods is a cancellation: the law's stiffer muscle closes twice as much of
+#   the heart as at 600^2, and this grid pumps half as much per closure
+#   (docs/contraction.md; not a time-step error: dt / 2 to dt / 8 move it by at
+#   most 2 %). 256^2 and 384^2 are +4 to +5 % in the second period; only 512^2
+#   is within 1 % over 2 periods (2.8 h per 2-period run on one core).
+#   At Wo = 0.3 +11 % against 512 x 320 (second period -3.6 %), whose contraction
+#   (0.50-0.52) is still falling; at Wo = 16 the flow scatters +-15 % per beat
+#   (docs/coupling.md): no 5 % claim at either.
 # Time-step error at 128^2: < 0.03 %.
 # Run length (docs/settling.md, docs/coupling.md): peristalsis settles within
 # 0.1 U in 1-2 periods at every Wo. Under the divergence-free coupling the
