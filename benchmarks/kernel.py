@@ -13,8 +13,8 @@ conditions. This benchmark measures, under the delta coupling:
   docs/accuracy.md (cosine kernel, full box; the crop moves u_mean by
   <= 1.5 %, docs/skips.md). Sweep `kernel-ladder`.
 - ``settled``: peristalsis at Wo 16 over 8 periods (its 2-period means are
-  a start-up), both kernels on 128 x 80, 192 x 120 and 256 x 160. Sweep
-  `kernel-settled`.
+  a start-up), both kernels on 128 x 80, 192 x 120 and 256 x 160, and the
+  3-point one also on 384 x 240 and 512 x 320. Sweep `kernel-settled`.
 - ``impedance``: the impedance scene with either kernel (Wo 1 and 16 on
   128 x 80 and 256 x 160, Wo 0.3 on 128 x 80): at Wo 1 its net flow is
   zero, so the question is whether the kernel moves it past the presets'
@@ -83,12 +83,16 @@ def impedance_sweep() -> dict:
 
 SETTLED_PERIODS = 8
 SETTLED_FROM = 3   # the settled mean: periods 3 to 8 (peristalsis settles in 1-2 periods: docs/settling.md)
+# 384 x 240 and 512 x 320 (3-point kernel only: `standard`'s) added later, run at the 3-point step
+# of docs/stability_defaults.md (0.86 of the cosine one; the first three grids ran at 0.75)
+SETTLED_GRIDS = (128, 192, 256, 384, 512)
 
 
 def settled_sweep() -> dict:
     """Peristalsis at Wo 16 run long enough to settle (2-period means there are a start-up:
     docs/accuracy.md)."""
-    return _sweep("kernel-settled", "peristalsis", (128, 192, 256), periods=SETTLED_PERIODS, wo=16.0)
+    return _sweep("kernel-settled", "peristalsis", SETTLED_GRIDS, periods=SETTLED_PERIODS, wo=16.0,
+                  exclude=[{"delta_kernel": "cosine", "nx": [n for n in SETTLED_GRIDS if n > 256]}])
 
 
 def settled_table(cube) -> str:
@@ -98,6 +102,8 @@ def settled_table(cube) -> str:
         means = {}
         for n in cube.nx.values:
             x = cube.sel(nx=n, delta_kernel=k, mechanism="peristalsis")
+            if str(x.status.values) == "excluded":
+                continue
             if str(x.status.values) != "ok":
                 lines.append(f"| {k} | {int(n)} x {int(n) * 5 // 8} | {x.status.values} | – | – | – |")
                 continue

@@ -14,7 +14,8 @@
 # 2-period runs from rest against the finest grid of each ladder:
 # - peristalsis: +5.3 % (Wo = 1), +1.5 % (Wo = 0.3), +14 % (Wo = 16, where a
 #   2-period mean is a start-up; the settled flow has converged with neither
-#   kernel by 256 x 160) against 600^2 (docs/kernel.md);
+#   kernel by 256 x 160, nor with the 3-point one by 512 x 320: 4.65, 3.77,
+#   4.00, 4.34, 3.81 U from 128 x 80 up) against 600^2 (docs/kernel.md);
 # - impedance: |du| <= 0.005 U at Wo <= 1 (its net flow is zero there); at
 #   Wo = 16 -0.086 U here against -0.045 U on 256 x 160 (cosine kernel
 #   -0.014 and -0.055 U);
