@@ -187,7 +187,7 @@ def keep_reference(law) -> None:
 PROFILE_S = (0.1, 0.3, 0.5, 0.7, 0.9)
 CLOSED = 0.5
 PROFILE = OUT / "contraction-profile.nc"
-SAME_K = {128: (float(f"{k_muscle_auto(5e-4 / 600):.3g}"),)}
+SAME_K = {128: (k_muscle_auto(load_scene(SCENE).grid.lx / 600),)}
 
 
 def sweep_same_k() -> dict:
