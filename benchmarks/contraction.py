@@ -40,6 +40,7 @@ from pages import fmt, write_page  # noqa: E402
 
 OUT = ROOT / "results" / "bench"
 SCENE = str(ROOT / "sweeps" / "scenes" / "neuromechanical.yaml")
+LX = load_scene(SCENE).grid.lx   # the full box's width: h = LX / nx in it and in the cropped one
 # k_muscle (N/m^3) by grid, chosen around the contraction 0.80 of each grid
 POINTS = {128: (5e3, 7e3, 1e4), 256: (2.5e3, 3e3), 384: (2.5e3,)}
 LADDER_K = 4e3   # the benchmarks' fixed k_muscle (benchmarks/scenes/), that of every coupling-ladder point
@@ -187,7 +188,7 @@ def keep_reference(law) -> None:
 PROFILE_S = (0.1, 0.3, 0.5, 0.7, 0.9)
 CLOSED = 0.5
 PROFILE = OUT / "contraction-profile.nc"
-SAME_K = {128: (k_muscle_auto(load_scene(SCENE).grid.lx / 600),)}
+SAME_K = {128: (k_muscle_auto(LX / 600),)}
 
 
 def sweep_same_k() -> dict:
@@ -238,7 +239,6 @@ def profile_table(prof, ref=600) -> list[str]:
     """The table of PROFILE ``prof``: u against the `auto` grid ``ref``'s second period."""
     if prof is None:
         return []
-    lx = load_scene(SCENE).grid.lx
     lines = ["", "Where and for how long the heart closes: the second period of the `auto` ladder's runs "
              "(sweeps `contraction-law` and `contraction-closure`) and of the `standard` grid at the finest "
              "grid's k_muscle (sweep `contraction-same-k`), from each run's kymograph (kept in "
@@ -253,7 +253,7 @@ def profile_table(prof, ref=600) -> list[str]:
     for i in range(prof.sizes["run"]):
         x = prof.isel(run=i)
         n, k, u = int(x.nx), str(x.k_muscle.values), float(x.u_pulse2)
-        kk = f"{k_muscle_auto(lx / n):g} (auto)" if k == "auto" else f"{float(k):g}"
+        kk = f"{k_muscle_auto(LX / n):g} (auto)" if k == "auto" else f"{float(k):g}"
         lines.append(f"| {n}² | {kk} | {float(x.contraction2):.3f} | "
                      f"{', '.join(f'{v:.2f}' for v in x.peak_at.values)} | {float(x.closed):.3f} | "
                      f"{float(x.mean_contraction):.3f} | {u:.3f} | "
@@ -332,7 +332,6 @@ def k_law(nx, k) -> tuple[float, float, float]:
 def law_table(cube, title) -> list[str]:
     """The `auto` ladder ``cube``: each grid's k_muscle from the law, its contraction and u_mean
     (against the finest grid that finished), under the line ``title``."""
-    lx = load_scene(SCENE).grid.lx   # the full box's width: h = lx / nx in both boxes
     runs = {int(n): cube.sel(mechanism="neuromechanical", nx=n, k_muscle="auto") for n in sorted(cube.nx.values)}
     done = [n for n, x in runs.items() if str(x.status.values) == "ok"]
     lines = ["", title, "",
@@ -340,7 +339,7 @@ def law_table(cube, title) -> list[str]:
              "each period against the finest | wall (s) |",
              "|---|---|---|---|---|---|---|---|"]
     for n, x in runs.items():
-        k = f"{k_muscle_auto(lx / n):g}"
+        k = f"{k_muscle_auto(LX / n):g}"
         name = f"{n}²" if int(x.ny) == n else f"{n} x {int(x.ny)}"
         if n not in done:
             lines.append(f"| {name} | {k} | {x.status.values} | – | – | – | – | – |")

@@ -59,7 +59,7 @@ ONSET_SLICES = ("grid", "muscle")
 def design(quick=False) -> dict[str, list[dict]]:
     pts = sb.design(quick=quick, neuro=not quick)
     tp = [dict(p, over={"solver.delta_kernel": "three_point"}) for p in pts if p["mech"] != N]
-    df, seen = [], set()
+    df, seen, lx = [], set(), sb.load(N).grid.lx
     for p in pts:
         if p["slice"] not in DF_SLICES or p["mech"] not in (N, "peristalsis"):
             continue
@@ -69,8 +69,7 @@ def design(quick=False) -> dict[str, list[dict]]:
         if key in seen:   # the same point in two slices (e.g. the base point)
             continue
         seen.add(key)
-        h = 5e-4 / q["nx"]
-        q["over"] = {"solver.coupling": "divergence_free", "mechanism.k_muscle": k_muscle_auto(h) * q["km"]}
+        q["over"] = {"solver.coupling": "divergence_free", "mechanism.k_muscle": k_muscle_auto(lx / q["nx"]) * q["km"]}
         df.append(q)
     if quick:
         df = df[:2]
