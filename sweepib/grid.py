@@ -10,17 +10,19 @@ import numpy as np
 class Grid:
     """Periodic box of nx x ny square cells of side h, centred on the origin.
 
-    Node (j, i) is at (x0 + i h, y0 + j h); fields are (2, ny, nx).
+    Node (j, i) is at (x0 + i h, y0 + j h); fields are (2, ny, nx). ``shift_y``
+    moves the box down by that fraction of a cell (the loop stays put).
     """
 
     nx: int
     ny: int
     lx: float
     ly: float
+    shift_y: float = 0.0
 
     @classmethod
     def from_spec(cls, spec) -> "Grid":
-        return cls(spec.nx, spec.ny, spec.lx, spec.ly)
+        return cls(spec.nx, spec.ny, spec.lx, spec.ly, spec.shift_y)
 
     @property
     def h(self) -> float:
@@ -32,7 +34,7 @@ class Grid:
 
     @property
     def y0(self) -> float:
-        return -0.5 * self.ly
+        return -0.5 * self.ly - self.shift_y * self.h
 
     @property
     def shape(self) -> tuple[int, int]:

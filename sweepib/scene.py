@@ -40,12 +40,15 @@ def _c(default, choices, doc=""):
 
 @dataclass(frozen=True)
 class GridSpec:
-    """Periodic Eulerian box. The box is centred on the loop's centre."""
+    """Periodic Eulerian box. The box is centred on the loop's centre (less ``shift_y`` cells)."""
 
     nx: int = _f(256, 8, 8192, doc="cells along x")
     ny: int = _f(256, 8, 8192, doc="cells along y")
     lx: float = _f(5.0e-4, 0, 1.0, lo_open=True, doc="box width, m")
     ly: float = _f(5.0e-4, 0, 1.0, lo_open=True, doc="box height, m")
+    shift_y: float = _f(0.0, 0, 1, hi_open=True,
+                        doc="box moved down by this fraction of a cell, so the loop's walls sit that much "
+                            "higher in their cells (docs/placement.md)")
 
     @property
     def h(self) -> float:
@@ -68,7 +71,8 @@ class FluidSpec:
 
 # Scene keys added after results were kept, with the default that leaves a
 # scene's digest as it was before the key existed.
-_LATER_KEYS = {("structure", "wall_offset"): 0.0, ("solver", "delta_kernel"): "cosine"}
+_LATER_KEYS = {("structure", "wall_offset"): 0.0, ("solver", "delta_kernel"): "cosine",
+               ("grid", "shift_y"): 0.0}
 
 
 @dataclass(frozen=True)

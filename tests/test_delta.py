@@ -264,3 +264,25 @@ def test_auto_step_holds_stiff_beams_under_the_three_point_kernel():
         m.step()
         failure = mon.check()
         assert failure is None, failure.reason
+
+
+@pytest.mark.parametrize("coupling", ["delta", "divergence_free"])
+def test_shift_y_moves_the_box_not_the_loop(coupling):
+    """``grid.shift_y = s`` leaves the loop where it is and moves the nodes down by s h, so each
+    point's stencil is the unshifted grid's stencil of that point moved up by s h."""
+    from sweepib.errors import SceneError
+    from sweepib.model import Model
+    from sweepib.scene import load_scene
+
+    over = {"grid.nx": 64, "grid.ny": 40, "grid.ly": 3.125e-4, "solver.fft_planner": "FFTW_ESTIMATE",
+            "solver.coupling": coupling}
+    with pytest.raises(SceneError, match="grid.shift_y"):
+        load_scene(PERISTALSIS, **over, **{"grid.shift_y": 1.0})
+    s = 0.3
+    base, moved = (Model(load_scene(PERISTALSIS, **over, **{"grid.shift_y": v})) for v in (0.0, s))
+    assert np.array_equal(moved.X, base.X)
+    up = base.X + np.array([0.0, s * base.grid.h])
+    a, b = moved._at_X.at(moved.X), base._at_X.at(up)
+    assert np.array_equal(a.I, b.I) and np.abs(a.W - b.W).max() < 1e-12
+    c = base._at_X.at(base.X)
+    assert not np.allclose(a.W, c.W)

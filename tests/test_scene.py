@@ -106,7 +106,7 @@ def test_python_api_load_scene_keywords():
 
 def test_kept_results_keep_their_digest():
     """A key added to the scene later (``structure.wall_offset``,
-    ``solver.delta_kernel``) leaves the
+    ``solver.delta_kernel``, ``grid.shift_y``) leaves the
     digest of a scene at its default unchanged, so results kept before it
     still name their scene. (The reference of 2026-12-17; older references
     predate other keys, which changed digests before this rule.)"""
@@ -119,3 +119,4 @@ def test_kept_results_keep_their_digest():
     assert sc.digest() == digest
     assert sc.replace(**{"structure.wall_offset": 0.5}).digest() != digest
     assert sc.replace(**{"solver.delta_kernel": "three_point"}).digest() != digest
+    assert sc.replace(**{"grid.shift_y": 0.25}).digest() != digest
