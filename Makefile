@@ -11,7 +11,7 @@ JOBS   ?= 2
 BACKEND ?= loky
 SCHEDULER ?=
 
-.PHONY: all run test sweep-wo sweep-freq report bench bench-stability bench-step bench-accuracy bench-settling bench-coupling bench-contraction bench-wall-offset bench-kernel calibrate clean-venv
+.PHONY: all run test sweep-wo sweep-freq report bench bench-stability bench-step bench-accuracy bench-settling bench-coupling bench-contraction bench-wall-offset bench-kernel bench-placement calibrate clean-venv
 
 all: run
 
@@ -43,7 +43,7 @@ report: $(STAMP)
 	$(BIN)/sweepib report --preset $(PRESET) --jobs $(JOBS) --backend $(BACKEND) $(if $(SCHEDULER),--scheduler $(SCHEDULER))
 
 ## benchmarks (tables in docs/, data in results/bench/)
-bench: bench-stability bench-step bench-accuracy bench-settling bench-coupling bench-contraction bench-wall-offset bench-kernel
+bench: bench-stability bench-step bench-accuracy bench-settling bench-coupling bench-contraction bench-wall-offset bench-kernel bench-placement
 
 ## largest stable dt map, fitted law, dt: auto and divergence checks -> docs/stability.md,
 ## long runs where beams set the step -> docs/stability_long.md, and the map again with the
@@ -84,6 +84,11 @@ bench-wall-offset: $(STAMP)
 ## largest stable step of each -> docs/kernel.md (resumable)
 bench-kernel: $(STAMP)
 	$(BIN)/python benchmarks/kernel.py --jobs $(JOBS)
+
+## u_mean against where the loop sits in its cells (grid.shift_y), at the standard preset:
+## peristalsis at Wo 1 and 16, neuromechanical at Wo 1 -> docs/placement.md (resumable)
+bench-placement: $(STAMP)
+	$(BIN)/python benchmarks/placement.py --jobs $(JOBS)
 
 ## neuromechanical muscle calibration at Wo = 1, 1 Hz -> docs/calibration.md
 calibrate: $(STAMP)

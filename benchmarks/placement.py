@@ -1,0 +1,181 @@
+"""Where the loop sits in its cells: u_mean against the sub-cell placement, grid by grid.
+
+Each grid puts the heart's walls at their own place between two rows of
+nodes (0.40 and 0.36 of a cell above them on `standard`'s 128 x 80,
+docs/wall_offset.md), and with that place move the walls' hydrodynamic
+surface, the 0.2 d gap at peak contraction and the cells across the wall's
+Stokes layer. ``grid.shift_y`` moves the box down by a fraction of a cell
+and leaves the loop where it is, so runs at each of ``SHIFTS`` sample the
+placements one grid can take. Their spread is a part of a grid's error that
+a ladder of grids, one placement per grid, samples at random. All runs are
+the `standard` preset with the grid changed:
+
+- ``wo1``: peristalsis at Wo = 1, 2 periods, on 128 x 80, 160 x 100,
+  192 x 120 and 256 x 160. Sweep `placement-wo1`.
+- ``wo03``: the same at Wo = 0.3 on 128 x 80, 160 x 100 and 256 x 160.
+  Sweep `placement-wo03`.
+- ``neuromechanical``: neuromechanical pumping at Wo = 1, 4 periods as
+  `standard` runs it, on 128 x 80, 160 x 100 and 256 x 160. Sweep
+  `placement-neuromechanical`.
+- ``wo16``: peristalsis at Wo = 16 over 8 periods (the settled mean of
+  periods 3-8; its ladder of docs/kernel.md has no direction up to
+  512 x 320), on 128 x 80, 192 x 120 and 256 x 160. Sweep `placement-wo16`.
+
+    .venv/bin/python benchmarks/placement.py [--parts wo1 wo03 neuromechanical wo16] [--jobs 2]
+    .venv/bin/python benchmarks/placement.py --analyse-only
+
+Jobs under results/bench/<sweep>/ (resumable). Writes docs/placement.md
+(tables above the marker) and results/bench/placement-*.nc.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+from sweepib import io  # noqa: E402
+from sweepib.sweep import gather, run_sweep  # noqa: E402
+from pages import fmt, write_page  # noqa: E402
+
+OUT = ROOT / "results" / "bench"
+MARKER = "<!-- placement-tables:end -->"
+SHIFTS = (0.0, 0.25, 0.5, 0.75)
+SETTLED_FROM = 3   # Wo = 16: the mean of periods 3-8 (as docs/kernel.md's settled table)
+
+
+def _sweep(name, mech, grids, wo, periods) -> dict:
+    return {"name": name, "preset": "standard",
+            "scenes": {"mechanism": {mech: str(ROOT / "sweeps" / "scenes" / f"{mech}.yaml")}},
+            "set": {"outputs.boundary": False, "fluid.wo": wo, "time.periods": periods},
+            "grid": {"grid.shift_y": list(SHIFTS)},
+            "zip": [{"grid.nx": list(grids), "grid.ny": [n * 5 // 8 for n in grids]}]}
+
+
+SWEEPS = {"wo1": _sweep("placement-wo1", "peristalsis", (128, 160, 192, 256), 1.0, 2),
+          "wo03": _sweep("placement-wo03", "peristalsis", (128, 160, 256), 0.3, 2),
+          "neuromechanical": _sweep("placement-neuromechanical", "neuromechanical", (128, 160, 256), 1.0, 4),
+          "wo16": _sweep("placement-wo16", "peristalsis", (128, 192, 256), 16.0, 8)}
+
+
+def walls_in_cells(scene) -> tuple[float, float, float]:
+    """Where the heart's bottom wall, top wall and centreline (y = -R1, -R2, their mean) sit above
+    their rows of nodes, in cells."""
+    from sweepib.grid import Grid
+    g, sp = Grid.from_spec(scene.grid), scene.structure
+    shift = sp.wall_offset * g.h
+    ys = (-sp.r_outer - shift, -sp.r_outer + sp.diameter + shift, -sp.r_outer + 0.5 * sp.diameter)
+    return tuple(float(((y - g.y0) / g.h) % 1.0) for y in ys)
+
+
+def flow(x, settled: bool) -> float:
+    """A run's u_mean, or (``settled``) the mean of its periods SETTLED_FROM on."""
+    if not settled:
+        return float(x.u_mean)
+    p = x.u_pulse.values[np.isfinite(x.u_pulse.values)]
+    return float(p[SETTLED_FROM - 1:].mean())
+
+
+def references() -> dict:
+    """What each part is compared with: {part: (u, label)} (NaN where the cube is missing)."""
+    from kernel import REFERENCES
+    out = {wo: (REFERENCES[w][0], "the cosine-kernel 600² run of docs/accuracy.md, full box, 2 periods")
+           for wo, w in (("wo1", 1.0), ("wo03", 0.3))}
+    law = OUT / "contraction-law-4p.nc"
+    u = float(io.read(law).sel(nx=384).u_mean.squeeze()) if law.exists() else np.nan
+    out["neuromechanical"] = (u, "384 x 240, 4 periods, the same box (docs/contraction.md; itself about +4 % on "
+                                 "600² in the second period)")
+    settled, u, where = OUT / "kernel-settled.nc", np.nan, ""
+    if settled.exists():
+        from sweepib.scene import scene_from_yaml
+        x = io.read(settled).sel(nx=512, delta_kernel="three_point").isel(mechanism=0)
+        lo, hi, mid = walls_in_cells(scene_from_yaml(str(x.scene.values)))
+        u, where = flow(x, True), f"walls {lo:.2f} and {hi:.2f} of a cell up, centreline {mid:.2f}, "
+    out["wo16"] = (u, f"512 x 320 at its own placement ({where}settled; docs/kernel.md)")
+    return out
+
+
+def runs_table(cube, settled: bool, neuro: bool) -> str:
+    from sweepib.scene import scene_from_yaml
+    head = "| grid | shift_y | walls above their rows (bottom, top) | centreline above its row | per-period u/U | " + \
+           ("peak contraction per pulse | " if neuro else "") + \
+           (f"mean of periods {SETTLED_FROM}-8" if settled else "u_mean") + " | wall (s) |"
+    lines = [head, "|" + "---|" * (head.count("|") - 1)]
+    mech = str(cube.mechanism.values[0])
+    for n in cube.nx.values:
+        for s in cube.shift_y.values:
+            x = cube.sel(nx=n, shift_y=s, mechanism=mech)
+            grid = f"{int(n)} x {int(x.ny)}"
+            if str(x.status.values) != "ok":
+                lines.append(f"| {grid} | {float(s):g} | – | – | {x.status.values} |" + (" – |" if neuro else "")
+                             + " – | – |")
+                continue
+            lo, hi, mid = walls_in_cells(scene_from_yaml(str(x.scene.values)))
+            p = x.u_pulse.values[np.isfinite(x.u_pulse.values)]
+            c = x.contraction_pulse.values[np.isfinite(x.contraction_pulse.values)] if neuro else []
+            lines.append(f"| {grid} | {float(s):g} | {lo:.2f}, {hi:.2f} | {mid:.2f} | {', '.join(f'{v:.3f}' for v in p)} | "
+                         + (f"{', '.join(f'{v:.2f}' for v in c)} | " if neuro else "")
+                         + f"{flow(x, settled):.3f} | {float(x.wall_time):.0f} |")
+    return "\n".join(lines)
+
+
+def spread_table(cube, settled: bool, ref: tuple) -> str:
+    u_ref, _ = ref
+    lines = ["| grid | placements | mean | min | max | (max - min) / mean | mean against the reference | "
+             "min, max against the reference |", "|---|---|---|---|---|---|---|---|"]
+    mech = str(cube.mechanism.values[0])
+    for n in cube.nx.values:
+        x = cube.sel(nx=n, mechanism=mech)
+        u = np.array([flow(x.sel(shift_y=s), settled) for s in cube.shift_y.values
+                      if str(x.sel(shift_y=s).status.values) == "ok"])
+        if not len(u):
+            continue
+        m = u.mean()
+        lines.append(f"| {int(n)} x {int(x.ny)} | {len(u)} | {m:.3f} | {u.min():.3f} | {u.max():.3f} | "
+                     f"{(u.max() - u.min()) / m:.1%} | {fmt(m / u_ref - 1, '{:+.1%}')} | "
+                     f"{fmt(u.min() / u_ref - 1, '{:+.1%}')}, {fmt(u.max() / u_ref - 1, '{:+.1%}')} |")
+    return "\n".join(lines)
+
+
+TITLES = {"wo1": "Peristalsis, Wo = 1, 2 periods", "wo03": "Peristalsis, Wo = 0.3, 2 periods",
+          "neuromechanical": "Neuromechanical pumping, Wo = 1, 4 periods",
+          "wo16": "Peristalsis, Wo = 16, 8 periods (settled)"}
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--parts", nargs="+", default=list(SWEEPS), choices=list(SWEEPS))
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--analyse-only", action="store_true")
+    args = ap.parse_args()
+    refs = references()
+    page = ["# Placement: where the loop sits in its cells", "",
+            "Command: `.venv/bin/python benchmarks/placement.py` (sweeps `placement-wo1`, `placement-wo03`, "
+            "`placement-neuromechanical` and `placement-wo16`, jobs under `results/bench/<sweep>/`, cubes "
+            "`results/bench/<sweep>.nc`). Every run is the `standard` preset (cropped box, the 3-point kernel "
+            "for peristalsis, the divergence-free coupling and `k_muscle: auto` for neuromechanical pumping, "
+            "dt auto) with the grid and `grid.shift_y` changed: the box moved down by that fraction of a cell, "
+            "the loop in place. One thread per run, two runs at a time.", ""]
+    for part, spec in SWEEPS.items():
+        if not args.analyse_only and part in args.parts:
+            run_sweep(spec, results=OUT, n_jobs=args.jobs)
+        kept = OUT / f"{spec['name']}.nc"
+        if (OUT / spec["name"]).exists():      # the jobs folder: gather (a clone has the cube alone)
+            kept = gather(spec, results=OUT)
+        if not kept.exists():
+            continue
+        cube, settled = io.read(kept), part == "wo16"
+        page += [f"## {TITLES[part]}", "", runs_table(cube, settled, part == "neuromechanical"), "",
+                 f"Across the placements, against {refs[part][1]}: {fmt(refs[part][0], '{:.3f}')} U.", "",
+                 spread_table(cube, settled, refs[part]), ""]
+    write_page(ROOT / "docs" / "placement.md", "\n".join(page), MARKER)
+    print("\n".join(page))
+
+
+if __name__ == "__main__":
+    main()
