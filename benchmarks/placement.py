@@ -20,8 +20,11 @@ the `standard` preset with the grid changed:
 - ``wo16``: peristalsis at Wo = 16 over 8 periods (the settled mean of
   periods 3-8; its ladder of docs/kernel.md has no direction up to
   512 x 320), on 128 x 80, 192 x 120 and 256 x 160. Sweep `placement-wo16`.
+- ``mid``: peristalsis at Wo = 2, 4 and 8, 4 periods as `make sweep-wo`
+  runs it, on 128 x 80, 160 x 100 (two placements) and 256 x 160. Sweep
+  `placement-mid`.
 
-    .venv/bin/python benchmarks/placement.py [--parts wo1 wo03 neuromechanical wo16] [--jobs 2]
+    .venv/bin/python benchmarks/placement.py [--parts wo1 wo03 neuromechanical wo16 mid] [--jobs 2]
     .venv/bin/python benchmarks/placement.py --analyse-only
 
 Jobs under results/bench/<sweep>/ (resumable). Writes docs/placement.md
@@ -52,7 +55,7 @@ SETTLED_FROM = 3   # Wo = 16: the mean of periods 3-8 (as docs/kernel.md's settl
 def _sweep(name, mech, grids, wo, periods) -> dict:
     return {"name": name, "preset": "standard",
             "scenes": {"mechanism": {mech: str(ROOT / "sweeps" / "scenes" / f"{mech}.yaml")}},
-            "set": {"outputs.boundary": False, "fluid.wo": wo, "time.periods": periods},
+            "set": {"outputs.boundary": False, "time.periods": periods, **({"fluid.wo": wo} if wo else {})},
             "grid": {"grid.shift_y": list(SHIFTS)},
             "zip": [{"grid.nx": list(grids), "grid.ny": [n * 5 // 8 for n in grids]}]}
 
@@ -61,6 +64,12 @@ SWEEPS = {"wo1": _sweep("placement-wo1", "peristalsis", (128, 160, 192, 256), 1.
           "wo03": _sweep("placement-wo03", "peristalsis", (128, 160, 256), 0.3, 2),
           "neuromechanical": _sweep("placement-neuromechanical", "neuromechanical", (128, 160, 256), 1.0, 4),
           "wo16": _sweep("placement-wo16", "peristalsis", (128, 192, 256), 16.0, 8)}
+# peristalsis between the extremes, as `make sweep-wo` runs it (4 periods): does 128 x 80 or 160 x 100
+# follow 256 x 160 at Wo 2, 4 and 8? (two placements on 160 x 100, one elsewhere)
+GRIDS_MID = (128, 160, 256)
+SWEEPS["mid"] = {**_sweep("placement-mid", "peristalsis", GRIDS_MID, None, 4),
+                 "grid": {"fluid.wo": [2.0, 4.0, 8.0], "grid.shift_y": [0.0, 0.5]},
+                 "exclude": [{"nx": [n for n in GRIDS_MID if n != 160], "shift_y": 0.5}]}
 
 
 def walls_in_cells(scene) -> tuple[float, float, float]:
@@ -73,12 +82,16 @@ def walls_in_cells(scene) -> tuple[float, float, float]:
     return tuple(float(((y - g.y0) / g.h) % 1.0) for y in ys)
 
 
+def pulses(x) -> np.ndarray:
+    """A run's per-period u/U (the periods it ran)."""
+    return x.u_pulse.values[np.isfinite(x.u_pulse.values)]
+
+
 def flow(x, settled: bool) -> float:
     """A run's u_mean, or (``settled``) the mean of its periods SETTLED_FROM on."""
     if not settled:
         return float(x.u_mean)
-    p = x.u_pulse.values[np.isfinite(x.u_pulse.values)]
-    return float(p[SETTLED_FROM - 1:].mean())
+    return float(pulses(x)[SETTLED_FROM - 1:].mean())
 
 
 def references() -> dict:
@@ -100,6 +113,23 @@ def references() -> dict:
     return out
 
 
+REFERENCE_600 = ROOT / "results" / "reference" / "neuromechanical_auto_600_wo1.nc"   # 2 periods, full box
+
+
+def second_period_table(cube) -> str:
+    """Each placement's second period against the 600^2 reference's (it ran 2 periods)."""
+    ref = float(io.read(REFERENCE_600).u_pulse.values[1])
+    lines = [f"| grid | second period, each placement | against 600²'s second period ({ref:.3f}) |", "|---|---|---|"]
+    mech = str(cube.mechanism.values[0])
+    for n in cube.nx.values:
+        x = cube.sel(nx=n, mechanism=mech)
+        p2 = [float(x.sel(shift_y=s).u_pulse[1]) for s in cube.shift_y.values
+              if str(x.sel(shift_y=s).status.values) == "ok"]
+        lines.append(f"| {int(n)} x {int(x.ny)} | {', '.join(f'{v:.3f}' for v in p2)} | "
+                     f"{', '.join(f'{v / ref - 1:+.1%}' for v in p2)} |")
+    return "\n".join(lines)
+
+
 def runs_table(cube, settled: bool, neuro: bool) -> str:
     from sweepib.scene import scene_from_yaml
     head = "| grid | shift_y | walls above their rows (bottom, top) | centreline above its row | per-period u/U | " + \
@@ -116,7 +146,7 @@ def runs_table(cube, settled: bool, neuro: bool) -> str:
                              + " – | – |")
                 continue
             lo, hi, mid = walls_in_cells(scene_from_yaml(str(x.scene.values)))
-            p = x.u_pulse.values[np.isfinite(x.u_pulse.values)]
+            p = pulses(x)
             c = x.contraction_pulse.values[np.isfinite(x.contraction_pulse.values)] if neuro else []
             lines.append(f"| {grid} | {float(s):g} | {lo:.2f}, {hi:.2f} | {mid:.2f} | {', '.join(f'{v:.3f}' for v in p)} | "
                          + (f"{', '.join(f'{v:.2f}' for v in c)} | " if neuro else "")
@@ -142,9 +172,32 @@ def spread_table(cube, settled: bool, ref: tuple) -> str:
     return "\n".join(lines)
 
 
+def mid_table(cube) -> str:
+    """Wo 2-8: each run's per-period flow and u_mean against 256 x 160's at the same Wo (shift 0)."""
+    lines = ["| Wo | grid | shift_y | per-period u/U | u_mean | against 256 x 160 |", "|---|---|---|---|---|---|"]
+    mech = str(cube.mechanism.values[0])
+    for wo in cube.wo.values:
+        ref = cube.sel(wo=wo, nx=256, shift_y=0.0, mechanism=mech)
+        u_ref = float(ref.u_mean) if str(ref.status.values) == "ok" else np.nan
+        for n in cube.nx.values:
+            for s in cube.shift_y.values:
+                x = cube.sel(wo=wo, nx=n, shift_y=s, mechanism=mech)
+                if str(x.status.values) == "excluded":
+                    continue
+                if str(x.status.values) != "ok":
+                    lines.append(f"| {float(wo):g} | {int(n)} x {int(x.ny)} | {float(s):g} | {x.status.values} | – | – |")
+                    continue
+                p = pulses(x)
+                lines.append(f"| {float(wo):g} | {int(n)} x {int(x.ny)} | {float(s):g} | "
+                             f"{', '.join(f'{v:.3f}' for v in p)} | {float(x.u_mean):.3f} | "
+                             f"{'–' if n == 256 else fmt(float(x.u_mean) / u_ref - 1, '{:+.1%}')} |")
+    return "\n".join(lines)
+
+
 TITLES = {"wo1": "Peristalsis, Wo = 1, 2 periods", "wo03": "Peristalsis, Wo = 0.3, 2 periods",
           "neuromechanical": "Neuromechanical pumping, Wo = 1, 4 periods",
-          "wo16": "Peristalsis, Wo = 16, 8 periods (settled)"}
+          "wo16": "Peristalsis, Wo = 16, 8 periods (settled)",
+          "mid": "Peristalsis at Wo = 2, 4 and 8, 4 periods"}
 
 
 def main():
@@ -156,7 +209,7 @@ def main():
     refs = references()
     page = ["# Placement: where the loop sits in its cells", "",
             "Command: `.venv/bin/python benchmarks/placement.py` (sweeps `placement-wo1`, `placement-wo03`, "
-            "`placement-neuromechanical` and `placement-wo16`, jobs under `results/bench/<sweep>/`, cubes "
+            "`placement-neuromechanical`, `placement-wo16` and `placement-mid`, jobs under `results/bench/<sweep>/`, cubes "
             "`results/bench/<sweep>.nc`). Every run is the `standard` preset (cropped box, the 3-point kernel "
             "for peristalsis, the divergence-free coupling and `k_muscle: auto` for neuromechanical pumping, "
             "dt auto) with the grid and `grid.shift_y` changed: the box moved down by that fraction of a cell, "
@@ -170,9 +223,14 @@ def main():
         if not kept.exists():
             continue
         cube, settled = io.read(kept), part == "wo16"
+        if part == "mid":
+            page += [f"## {TITLES[part]}", "", mid_table(cube), ""]
+            continue
         page += [f"## {TITLES[part]}", "", runs_table(cube, settled, part == "neuromechanical"), "",
                  f"Across the placements, against {refs[part][1]}: {fmt(refs[part][0], '{:.3f}')} U.", "",
                  spread_table(cube, settled, refs[part]), ""]
+        if part == "neuromechanical" and REFERENCE_600.exists():
+            page += [second_period_table(cube), ""]
     write_page(ROOT / "docs" / "placement.md", "\n".join(page), MARKER)
     print("\n".join(page))
 

@@ -12,6 +12,13 @@
 # does not change.
 # This does NOT meet a 5 % u_mean budget everywhere. Measured u_mean error,
 # 2-period runs from rest against the finest grid of each ladder:
+# - where the loop sits in its cells moves peristalsis here by 23 % (Wo = 1),
+#   15 % (Wo = 0.3) and 35 % (Wo = 16, settled): -16 ... +5 % and -13 ... +2 %
+#   against 600^2 over four placements (`grid.shift_y`), this box being the
+#   highest; neuromechanical by 3.6 % (docs/placement.md). 160 x 100 holds
+#   peristalsis at Wo <= 1 within 5 % at every placement but is -11 to -13 %
+#   against 256 x 160 at Wo 2-8 in this box (this grid: +4.5 to +7.3 %), so it was
+#   not adopted (its `make sweep-wo`: 18 min 19 s);
 # - peristalsis: +5.3 % (Wo = 1), +1.5 % (Wo = 0.3), +14 % (Wo = 16, where a
 #   2-period mean is a start-up; the settled flow has converged with neither
 #   kernel by 256 x 160, nor with the 3-point one by 512 x 320: 4.65, 3.77,
