@@ -21,8 +21,8 @@ the `standard` preset with the grid changed:
   periods 3-8; its ladder of docs/kernel.md has no direction up to
   512 x 320), on 128 x 80, 192 x 120 and 256 x 160. Sweep `placement-wo16`.
 - ``mid``: peristalsis at Wo = 2, 4 and 8, 4 periods as `make sweep-wo`
-  runs it, on 128 x 80, 160 x 100 (two placements) and 256 x 160. Sweep
-  `placement-mid`.
+  runs it, on 128 x 80, 160 x 100 and 256 x 160 (two placements each on
+  the last two). Sweep `placement-mid`.
 
     .venv/bin/python benchmarks/placement.py [--parts wo1 wo03 neuromechanical wo16 mid] [--jobs 2]
     .venv/bin/python benchmarks/placement.py --analyse-only
@@ -65,11 +65,10 @@ SWEEPS = {"wo1": _sweep("placement-wo1", "peristalsis", (128, 160, 192, 256), 1.
           "neuromechanical": _sweep("placement-neuromechanical", "neuromechanical", (128, 160, 256), 1.0, 4),
           "wo16": _sweep("placement-wo16", "peristalsis", (128, 192, 256), 16.0, 8)}
 # peristalsis between the extremes, as `make sweep-wo` runs it (4 periods): does 128 x 80 or 160 x 100
-# follow 256 x 160 at Wo 2, 4 and 8? (two placements on 160 x 100, one elsewhere)
-GRIDS_MID = (128, 160, 256)
-SWEEPS["mid"] = {**_sweep("placement-mid", "peristalsis", GRIDS_MID, None, 4),
+# follow 256 x 160 at Wo 2, 4 and 8? (two placements on 160 x 100 and 256 x 160, one on 128 x 80)
+SWEEPS["mid"] = {**_sweep("placement-mid", "peristalsis", (128, 160, 256), None, 4),
                  "grid": {"fluid.wo": [2.0, 4.0, 8.0], "grid.shift_y": [0.0, 0.5]},
-                 "exclude": [{"nx": [n for n in GRIDS_MID if n != 160], "shift_y": 0.5}]}
+                 "exclude": [{"nx": 128, "shift_y": 0.5}]}
 
 
 def walls_in_cells(scene) -> tuple[float, float, float]:
@@ -174,7 +173,8 @@ def spread_table(cube, settled: bool, ref: tuple) -> str:
 
 def mid_table(cube) -> str:
     """Wo 2-8: each run's per-period flow and u_mean against 256 x 160's at the same Wo (shift 0)."""
-    lines = ["| Wo | grid | shift_y | per-period u/U | u_mean | against 256 x 160 |", "|---|---|---|---|---|---|"]
+    lines = ["| Wo | grid | shift_y | per-period u/U | u_mean | against 256 x 160, shift_y 0 |",
+             "|---|---|---|---|---|---|"]
     mech = str(cube.mechanism.values[0])
     for wo in cube.wo.values:
         ref = cube.sel(wo=wo, nx=256, shift_y=0.0, mechanism=mech)
@@ -190,7 +190,7 @@ def mid_table(cube) -> str:
                 p = pulses(x)
                 lines.append(f"| {float(wo):g} | {int(n)} x {int(x.ny)} | {float(s):g} | "
                              f"{', '.join(f'{v:.3f}' for v in p)} | {float(x.u_mean):.3f} | "
-                             f"{'–' if n == 256 else fmt(float(x.u_mean) / u_ref - 1, '{:+.1%}')} |")
+                             f"{'–' if (n, s) == (256, 0.0) else fmt(float(x.u_mean) / u_ref - 1, '{:+.1%}')} |")
     return "\n".join(lines)
 
 
