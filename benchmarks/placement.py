@@ -45,11 +45,12 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 from sweepib import io  # noqa: E402
 from sweepib.sweep import gather, run_sweep  # noqa: E402
 from pages import fmt, write_page  # noqa: E402
+from contraction import REFERENCE as REFERENCE_600  # noqa: E402  (neuromechanical 600^2, 2 periods, full box)
+from kernel import REFERENCES, SETTLED_FROM  # noqa: E402  (Wo 16: the mean of periods 3-8, as kernel.md's)
 
 OUT = ROOT / "results" / "bench"
 MARKER = "<!-- placement-tables:end -->"
 SHIFTS = (0.0, 0.25, 0.5, 0.75)
-SETTLED_FROM = 3   # Wo = 16: the mean of periods 3-8 (as docs/kernel.md's settled table)
 
 
 def _sweep(name, mech, grids, wo, periods) -> dict:
@@ -86,6 +87,11 @@ def pulses(x) -> np.ndarray:
     return x.u_pulse.values[np.isfinite(x.u_pulse.values)]
 
 
+def ok_placements(x) -> list:
+    """The finished runs of one grid's placements."""
+    return [x.sel(shift_y=s) for s in x.shift_y.values if str(x.sel(shift_y=s).status.values) == "ok"]
+
+
 def flow(x, settled: bool) -> float:
     """A run's u_mean, or (``settled``) the mean of its periods SETTLED_FROM on."""
     if not settled:
@@ -95,7 +101,6 @@ def flow(x, settled: bool) -> float:
 
 def references() -> dict:
     """What each part is compared with: {part: (u, label)} (NaN where the cube is missing)."""
-    from kernel import REFERENCES
     out = {wo: (REFERENCES[w][0], "the cosine-kernel 600² run of docs/accuracy.md, full box, 2 periods")
            for wo, w in (("wo1", 1.0), ("wo03", 0.3))}
     law = OUT / "contraction-law-4p.nc"
@@ -112,9 +117,6 @@ def references() -> dict:
     return out
 
 
-REFERENCE_600 = ROOT / "results" / "reference" / "neuromechanical_auto_600_wo1.nc"   # 2 periods, full box
-
-
 def second_period_table(cube) -> str:
     """Each placement's second period against the 600^2 reference's (it ran 2 periods)."""
     ref = float(io.read(REFERENCE_600).u_pulse.values[1])
@@ -122,8 +124,7 @@ def second_period_table(cube) -> str:
     mech = str(cube.mechanism.values[0])
     for n in cube.nx.values:
         x = cube.sel(nx=n, mechanism=mech)
-        p2 = [float(x.sel(shift_y=s).u_pulse[1]) for s in cube.shift_y.values
-              if str(x.sel(shift_y=s).status.values) == "ok"]
+        p2 = [float(y.u_pulse[1]) for y in ok_placements(x)]
         lines.append(f"| {int(n)} x {int(x.ny)} | {', '.join(f'{v:.3f}' for v in p2)} | "
                      f"{', '.join(f'{v / ref - 1:+.1%}' for v in p2)} |")
     return "\n".join(lines)
@@ -160,8 +161,7 @@ def spread_table(cube, settled: bool, ref: tuple) -> str:
     mech = str(cube.mechanism.values[0])
     for n in cube.nx.values:
         x = cube.sel(nx=n, mechanism=mech)
-        u = np.array([flow(x.sel(shift_y=s), settled) for s in cube.shift_y.values
-                      if str(x.sel(shift_y=s).status.values) == "ok"])
+        u = np.array([flow(y, settled) for y in ok_placements(x)])
         if not len(u):
             continue
         m = u.mean()
