@@ -36,7 +36,7 @@ sys.path.insert(0, str(ROOT))
 from sweepib import io, load_scene  # noqa: E402
 from sweepib.mechanisms.neuromechanical import k_muscle_auto  # noqa: E402
 from sweepib.sweep import gather, run_sweep  # noqa: E402
-from pages import fmt, write_page  # noqa: E402
+from pages import CROPPED_LY, fmt, write_page  # noqa: E402
 
 OUT = ROOT / "results" / "bench"
 SCENE = str(ROOT / "sweeps" / "scenes" / "neuromechanical.yaml")
@@ -51,9 +51,6 @@ def only(ks, by_grid) -> list[dict]:
     """Exclude rules keeping, on each grid nx, only the k_muscle values ``by_grid[nx]`` of ``ks``."""
     return [{"nx": [n], "k_muscle": [k for k in ks if k not in keep]} for n, keep in by_grid.items()
             if set(ks) - set(keep)]
-
-
-CROPPED_LY = 3.125e-4   # the presets' box, 5e-4 x 3.125e-4 m (grid.ny = 5/8 grid.nx, same h)
 
 
 def sweep(name="contraction-grid", points=POINTS, periods=2, wo=1.0, cropped=False) -> dict:

@@ -47,13 +47,12 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 from sweepib import io  # noqa: E402
 from sweepib.stability import KERNEL_WEIGHT  # noqa: E402
 from sweepib.sweep import gather, rehash, run_sweep  # noqa: E402
-from pages import fmt, write_page  # noqa: E402
+from pages import CROPPED_LY, fmt, write_page  # noqa: E402
 
 OUT = ROOT / "results" / "bench"
 MARKER = "<!-- kernel-tables:end -->"
 KERNELS = ("cosine", "three_point")
 GRIDS = (64, 96, 128, 144, 160, 192, 256, 384)
-CROPPED_LY = 3.125e-4   # the presets' box, 5e-4 x 3.125e-4 m (ny = 5/8 nx, same h)
 # u_mean of the 600^2 references (cosine kernel, full box, 2 periods; docs/accuracy.md) by Wo
 REFERENCES = {0.3: (2.6682, "600²"), 1.0: (2.7366, "600²"), 16.0: (3.1959, "600²")}
 STABILITY_POINTS = (("peristalsis", 128), ("peristalsis", 256), ("impedance", 128))

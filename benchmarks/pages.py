@@ -2,6 +2,8 @@
 import math
 from pathlib import Path
 
+CROPPED_LY = 3.125e-4   # the presets' box, 5e-4 x 3.125e-4 m (grid.ny = 5/8 grid.nx, same h)
+
 
 def write_page(page: Path, tables: str, marker: str) -> None:
     """Write ``tables`` then ``marker`` to ``page``, keeping whatever the page

@@ -20,11 +20,19 @@ the `standard` preset with the grid changed:
 - ``wo16``: peristalsis at Wo = 16 over 8 periods (the settled mean of
   periods 3-8; its ladder of docs/kernel.md has no direction up to
   512 x 320), on 128 x 80, 192 x 120 and 256 x 160. Sweep `placement-wo16`.
+- ``gap``: the ``wo1`` runs with ``structure.contraction`` 0.5 instead of
+  0.8, on 128 x 80 and 256 x 160: does the band shrink when the walls leave
+  a 0.5 d gap (4.5 cells on 128 x 80) instead of 0.2 d (1.8 cells)? Sweep
+  `placement-gap`.
+- ``cosine``: the ``wo1`` runs on 128 x 80 and 160 x 100 with the SPEC's
+  cosine kernel: is the band the 3-point kernel's? Sweep `placement-cosine`.
 - ``mid``: peristalsis at Wo = 2, 4 and 8, 4 periods as `make sweep-wo`
-  runs it, on 128 x 80, 160 x 100 and 256 x 160 (two placements each on
-  the last two). Sweep `placement-mid`.
+  runs it, on 128 x 80, 160 x 100 and 256 x 160, each against 256 x 160's
+  placement mean at its Wo. Sweep `placement-mid`.
+- ``mid-others``: the same for impedance and neuromechanical pumping, two
+  placements (shift_y 0 and 0.5). Sweep `placement-mid-others`.
 
-    .venv/bin/python benchmarks/placement.py [--parts wo1 wo03 neuromechanical wo16 mid] [--jobs 2]
+    .venv/bin/python benchmarks/placement.py [--parts wo1 wo03 neuromechanical wo16 gap cosine mid mid-others] [--jobs 2]
     .venv/bin/python benchmarks/placement.py --analyse-only
 
 Jobs under results/bench/<sweep>/ (resumable). Writes docs/placement.md
@@ -51,12 +59,14 @@ from kernel import REFERENCES, SETTLED_FROM  # noqa: E402  (Wo 16: the mean of p
 OUT = ROOT / "results" / "bench"
 MARKER = "<!-- placement-tables:end -->"
 SHIFTS = (0.0, 0.25, 0.5, 0.75)
+SMALL_FLOW = 0.1   # u/U: below it (impedance's net flow at Wo <= 8) differences are given in U, not per cent
 
 
-def _sweep(name, mech, grids, wo, periods) -> dict:
+def _sweep(name, mech, grids, wo, periods, extra=None) -> dict:
     return {"name": name, "preset": "standard",
             "scenes": {"mechanism": {mech: str(ROOT / "sweeps" / "scenes" / f"{mech}.yaml")}},
-            "set": {"outputs.boundary": False, "time.periods": periods, **({"fluid.wo": wo} if wo else {})},
+            "set": {"outputs.boundary": False, "time.periods": periods, **({"fluid.wo": wo} if wo else {}),
+                    **(extra or {})},
             "grid": {"grid.shift_y": list(SHIFTS)},
             "zip": [{"grid.nx": list(grids), "grid.ny": [n * 5 // 8 for n in grids]}]}
 
@@ -65,11 +75,19 @@ SWEEPS = {"wo1": _sweep("placement-wo1", "peristalsis", (128, 160, 192, 256), 1.
           "wo03": _sweep("placement-wo03", "peristalsis", (128, 160, 256), 0.3, 2),
           "neuromechanical": _sweep("placement-neuromechanical", "neuromechanical", (128, 160, 256), 1.0, 4),
           "wo16": _sweep("placement-wo16", "peristalsis", (128, 192, 256), 16.0, 8)}
+# the reading that the 0.2 d gap at peak contraction is what placement moves: the Wo 1 runs with a wider gap
+SWEEPS["gap"] = _sweep("placement-gap", "peristalsis", (128, 256), 1.0, 2, {"structure.contraction": 0.5})
+# is the band the 3-point kernel's? The wo1 runs with the SPEC's cosine kernel
+SWEEPS["cosine"] = _sweep("placement-cosine", "peristalsis", (128, 160), 1.0, 2, {"solver.delta_kernel": "cosine"})
 # peristalsis between the extremes, as `make sweep-wo` runs it (4 periods): does 128 x 80 or 160 x 100
-# follow 256 x 160 at Wo 2, 4 and 8? (two placements on 160 x 100 and 256 x 160, one on 128 x 80)
+# follow 256 x 160 at Wo 2, 4 and 8?
 SWEEPS["mid"] = {**_sweep("placement-mid", "peristalsis", (128, 160, 256), None, 4),
-                 "grid": {"fluid.wo": [2.0, 4.0, 8.0], "grid.shift_y": [0.0, 0.5]},
-                 "exclude": [{"nx": 128, "shift_y": 0.5}]}
+                 "grid": {"fluid.wo": [2.0, 4.0, 8.0], "grid.shift_y": list(SHIFTS)}}
+# the other two mechanisms there, two placements each (no finer run of theirs between Wo 1 and 16)
+SWEEPS["mid-others"] = {**SWEEPS["mid"], "name": "placement-mid-others",
+                        "scenes": {"mechanism": {m: str(ROOT / "sweeps" / "scenes" / f"{m}.yaml")
+                                                 for m in ("impedance", "neuromechanical")}},
+                        "grid": {"fluid.wo": [2.0, 4.0, 8.0], "grid.shift_y": [0.0, 0.5]}}
 
 
 def walls_in_cells(scene) -> tuple[float, float, float]:
@@ -102,7 +120,7 @@ def flow(x, settled: bool) -> float:
 def references() -> dict:
     """What each part is compared with: {part: (u, label)} (NaN where the cube is missing)."""
     out = {wo: (REFERENCES[w][0], "the cosine-kernel 600² run of docs/accuracy.md, full box, 2 periods")
-           for wo, w in (("wo1", 1.0), ("wo03", 0.3))}
+           for wo, w in (("wo1", 1.0), ("wo03", 0.3), ("cosine", 1.0))}
     law = OUT / "contraction-law-4p.nc"
     u = float(io.read(law).sel(nx=384).u_mean.squeeze()) if law.exists() else np.nan
     out["neuromechanical"] = (u, "384 x 240, 4 periods, the same box (docs/contraction.md; itself about +4 % on "
@@ -154,50 +172,63 @@ def runs_table(cube, settled: bool, neuro: bool) -> str:
     return "\n".join(lines)
 
 
+def value(u) -> str:
+    return f"{u:.4f}" if abs(u) < SMALL_FLOW else f"{u:.3f}"
+
+
+def against(u, u_ref) -> str:
+    """``u`` against ``u_ref``: relative, or in U where the reference is below SMALL_FLOW."""
+    return fmt(u - u_ref, "{:+.4f} U") if abs(u_ref) < SMALL_FLOW else fmt(u / u_ref - 1, "{:+.1%}")
+
+
 def spread_table(cube, settled: bool, ref: tuple) -> str:
     u_ref, _ = ref
     lines = ["| grid | placements | mean | min | max | (max - min) / mean | mean against the reference | "
              "min, max against the reference |", "|---|---|---|---|---|---|---|---|"]
-    mech = str(cube.mechanism.values[0])
+    if "mechanism" in cube.dims:
+        cube = cube.isel(mechanism=0)
     for n in cube.nx.values:
-        x = cube.sel(nx=n, mechanism=mech)
+        x = cube.sel(nx=n)
         u = np.array([flow(y, settled) for y in ok_placements(x)])
         if not len(u):
             continue
         m = u.mean()
-        lines.append(f"| {int(n)} x {int(x.ny)} | {len(u)} | {m:.3f} | {u.min():.3f} | {u.max():.3f} | "
-                     f"{(u.max() - u.min()) / m:.1%} | {fmt(m / u_ref - 1, '{:+.1%}')} | "
-                     f"{fmt(u.min() / u_ref - 1, '{:+.1%}')}, {fmt(u.max() / u_ref - 1, '{:+.1%}')} |")
+        band = f"{u.max() - u.min():.4f} U" if abs(m) < SMALL_FLOW else f"{(u.max() - u.min()) / m:.1%}"
+        lines.append(f"| {int(n)} x {int(x.ny)} | {len(u)} | {value(m)} | {value(u.min())} | {value(u.max())} | "
+                     f"{band} | {against(m, u_ref)} | {against(u.min(), u_ref)}, {against(u.max(), u_ref)} |")
     return "\n".join(lines)
 
 
-def mid_table(cube) -> str:
-    """Wo 2-8: each run's per-period flow and u_mean against 256 x 160's at the same Wo (shift 0)."""
-    lines = ["| Wo | grid | shift_y | per-period u/U | u_mean | against 256 x 160, shift_y 0 |",
+def yardstick(cube) -> float:
+    """The mean u_mean of 256 x 160's placements (``cube`` at one Wo and mechanism)."""
+    return float(np.mean([flow(y, False) for y in ok_placements(cube.sel(nx=256))]))
+
+
+def mid_table(cube, mech) -> str:
+    """Wo 2-8: each run's per-period flow and u_mean against 256 x 160's placement mean at the same Wo."""
+    lines = ["| Wo | grid | shift_y | per-period u/U | u_mean | against 256 x 160's placement mean |",
              "|---|---|---|---|---|---|"]
-    mech = str(cube.mechanism.values[0])
     for wo in cube.wo.values:
-        ref = cube.sel(wo=wo, nx=256, shift_y=0.0, mechanism=mech)
-        u_ref = float(ref.u_mean) if str(ref.status.values) == "ok" else np.nan
+        u_ref = yardstick(cube.sel(wo=wo, mechanism=mech))
         for n in cube.nx.values:
             for s in cube.shift_y.values:
                 x = cube.sel(wo=wo, nx=n, shift_y=s, mechanism=mech)
-                if str(x.status.values) == "excluded":
-                    continue
                 if str(x.status.values) != "ok":
                     lines.append(f"| {float(wo):g} | {int(n)} x {int(x.ny)} | {float(s):g} | {x.status.values} | – | – |")
                     continue
-                p = pulses(x)
                 lines.append(f"| {float(wo):g} | {int(n)} x {int(x.ny)} | {float(s):g} | "
-                             f"{', '.join(f'{v:.3f}' for v in p)} | {float(x.u_mean):.3f} | "
-                             f"{'–' if (n, s) == (256, 0.0) else fmt(float(x.u_mean) / u_ref - 1, '{:+.1%}')} |")
+                             f"{', '.join(value(v) for v in pulses(x))} | {value(float(x.u_mean))} | "
+                             f"{against(float(x.u_mean), u_ref)} |")
     return "\n".join(lines)
 
 
 TITLES = {"wo1": "Peristalsis, Wo = 1, 2 periods", "wo03": "Peristalsis, Wo = 0.3, 2 periods",
           "neuromechanical": "Neuromechanical pumping, Wo = 1, 4 periods",
           "wo16": "Peristalsis, Wo = 16, 8 periods (settled)",
+          "gap": "Peristalsis, Wo = 1, 2 periods, contraction 0.5 (a 0.5 d gap)",
+          "cosine": "Peristalsis, Wo = 1, 2 periods, the cosine kernel",
           "mid": "Peristalsis at Wo = 2, 4 and 8, 4 periods"}
+TITLES["mid-others"] = TITLES["mid"]
 
 
 def main():
@@ -209,11 +240,12 @@ def main():
     refs = references()
     page = ["# Placement: where the loop sits in its cells", "",
             "Command: `.venv/bin/python benchmarks/placement.py` (sweeps `placement-wo1`, `placement-wo03`, "
-            "`placement-neuromechanical`, `placement-wo16` and `placement-mid`, jobs under `results/bench/<sweep>/`, cubes "
+            "`placement-neuromechanical`, `placement-wo16`, `placement-gap`, `placement-cosine`, `placement-mid` and `placement-mid-others`, jobs under `results/bench/<sweep>/`, cubes "
             "`results/bench/<sweep>.nc`). Every run is the `standard` preset (cropped box, the 3-point kernel "
             "for peristalsis, the divergence-free coupling and `k_muscle: auto` for neuromechanical pumping, "
             "dt auto) with the grid and `grid.shift_y` changed: the box moved down by that fraction of a cell, "
-            "the loop in place. One thread per run, two runs at a time.", ""]
+            "the loop in place (two sections also change the contraction or the kernel, as their titles say). "
+            "One thread per run, two runs at a time.", ""]
     for part, spec in SWEEPS.items():
         if not args.analyse_only and part in args.parts:
             run_sweep(spec, results=OUT, n_jobs=args.jobs)
@@ -223,9 +255,17 @@ def main():
         if not kept.exists():
             continue
         cube, settled = io.read(kept), part == "wo16"
-        if part == "mid":
-            page += [f"## {TITLES[part]}", "", mid_table(cube), ""]
+        if part.startswith("mid"):
+            for mech in cube.mechanism.values:
+                page += [f"## {TITLES[part]}".replace("Peristalsis", str(mech).capitalize()), "",
+                         mid_table(cube, mech), ""]
+                for wo in cube.wo.values:
+                    x = cube.sel(wo=wo, mechanism=mech)
+                    page += [f"Wo = {float(wo):g}, across the placements, against 256 x 160's placement mean: "
+                             f"{fmt(yardstick(x), '{:.3f}')} U.", "", spread_table(x, False, (yardstick(x), "")), ""]
             continue
+        if part == "gap":      # no 600^2 run has this gap: the finest grid's placements are the yardstick
+            refs[part] = (yardstick(cube.isel(mechanism=0)), "256 x 160's placement mean")
         page += [f"## {TITLES[part]}", "", runs_table(cube, settled, part == "neuromechanical"), "",
                  f"Across the placements, against {refs[part][1]}: {fmt(refs[part][0], '{:.3f}')} U.", "",
                  spread_table(cube, settled, refs[part]), ""]

@@ -45,7 +45,7 @@ from sweepib.kernels.forces import net_force  # noqa: E402
 from sweepib.stencil import PointStencil  # noqa: E402
 from sweepib.sweep import gather, run_sweep  # noqa: E402
 from accuracy import last_period, rel_l2  # noqa: E402
-from pages import fmt, write_page  # noqa: E402
+from pages import CROPPED_LY, fmt, write_page  # noqa: E402
 
 OUT = ROOT / "results" / "bench"
 SCENE = str(ROOT / "benchmarks" / "scenes" / "peristalsis.yaml")
@@ -227,7 +227,6 @@ def heart_walls(width=DF_WIDTHS[-1]):
     of HEART_GRIDS, in the full box and the presets' cropped one: the
     (2 boxes, grids, 2 walls) shifts above a node row and offsets, in h, and
     the (2, grids) hydrodynamic diameters over d."""
-    from contraction import CROPPED_LY
     sc = load_scene(SCENE)
     r, d = sc.structure.r_outer, sc.structure.diameter
     h = sc.grid.lx / np.array(HEART_GRIDS)
