@@ -227,8 +227,7 @@ TITLES = {"wo1": "Peristalsis, Wo = 1, 2 periods", "wo03": "Peristalsis, Wo = 0.
           "wo16": "Peristalsis, Wo = 16, 8 periods (settled)",
           "gap": "Peristalsis, Wo = 1, 2 periods, contraction 0.5 (a 0.5 d gap)",
           "cosine": "Peristalsis, Wo = 1, 2 periods, the cosine kernel",
-          "mid": "Peristalsis at Wo = 2, 4 and 8, 4 periods"}
-TITLES["mid-others"] = TITLES["mid"]
+          "mid": "at Wo = 2, 4 and 8, 4 periods"}       # after the mechanism's name
 
 
 def main():
@@ -257,12 +256,11 @@ def main():
         cube, settled = io.read(kept), part == "wo16"
         if part.startswith("mid"):
             for mech in cube.mechanism.values:
-                page += [f"## {TITLES[part]}".replace("Peristalsis", str(mech).capitalize()), "",
-                         mid_table(cube, mech), ""]
+                page += [f"## {str(mech).capitalize()} {TITLES['mid']}", "", mid_table(cube, mech), ""]
                 for wo in cube.wo.values:
                     x = cube.sel(wo=wo, mechanism=mech)
                     page += [f"Wo = {float(wo):g}, across the placements, against 256 x 160's placement mean: "
-                             f"{fmt(yardstick(x), '{:.3f}')} U.", "", spread_table(x, False, (yardstick(x), "")), ""]
+                             f"{value(yardstick(x))} U.", "", spread_table(x, False, (yardstick(x), "")), ""]
             continue
         if part == "gap":      # no 600^2 run has this gap: the finest grid's placements are the yardstick
             refs[part] = (yardstick(cube.isel(mechanism=0)), "256 x 160's placement mean")
