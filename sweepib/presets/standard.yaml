@@ -15,7 +15,7 @@
 # - where the loop sits in its cells (the 3-point kernel's doing: the cosine
 #   kernel's band is 1.6 %, at +36 %) moves peristalsis here by 23 % (Wo = 1),
 #   15 % (Wo = 0.3), 28-41 % (Wo 2-8) and 35 % (Wo = 16, settled): -16 ... +5 %
-#   and -13 ... +2 % against 600^2, -32 ... +5 % at Wo 2-8 against 256 x 160's
+#   and -13 ... +2 % against 600^2, -32 ... +5 % at Wo 2-8 (4 periods) against 256 x 160's
 #   placement mean, over four placements (`grid.shift_y`), this box being the
 #   highest at every Wo (+5 %); neuromechanical by 3.6 % (docs/placement.md).
 #   160 x 100 holds peristalsis at Wo <= 1 within 5 % at every placement but
@@ -27,7 +27,7 @@
 #   4.00, 4.34, 3.81 U from 128 x 80 up) against 600^2 (docs/kernel.md);
 # - impedance: |du| <= 0.005 U at Wo <= 1 (its net flow is zero there); at
 #   Wo = 16 -0.086 U here against -0.045 U on 256 x 160 (cosine kernel
-#   -0.014 and -0.055 U); at Wo 2-8 off by 0.002-0.025 U against 256 x 160
+#   -0.014 and -0.055 U); at Wo 2-8 (4 periods) off by 0.002-0.025 U against 256 x 160
 #   (-0.006 to -0.033 U; docs/placement.md);
 # - neuromechanical (k_muscle auto, 5780 here; every grid contracts 0.80-0.81):
 #   at Wo = 1 0.808 U over 2 periods against 0.851 U at 600^2 (-5.1 %), but as
@@ -40,7 +40,7 @@
 #   is within 1 % over 2 periods (2.8 h per 2-period run on one core).
 #   At Wo = 0.3 +11 % against 512 x 320 (second period -3.6 %), whose contraction
 #   (0.50-0.52) is still falling; at Wo = 16 the flow scatters +-15 % per beat
-#   (docs/coupling.md): no 5 % claim at either. At Wo 2, 4, 8: +0.7, -8.0,
+#   (docs/coupling.md): no 5 % claim at either. At Wo 2, 4, 8 (4 periods): +0.7, -8.0,
 #   -5.8 % against 256 x 160 (-3.3, -13.5, +11.5 % moved half a cell), the
 #   beats scattering by up to +-30 % about a 4-period mean (docs/placement.md).
 # Time-step error at 128^2: < 0.03 %.
