@@ -86,8 +86,8 @@ bench-kernel: $(STAMP)
 	$(BIN)/python benchmarks/kernel.py --jobs $(JOBS)
 
 ## u_mean against where the loop sits in its cells (grid.shift_y), at the standard preset:
-## peristalsis at Wo 0.3, 1 (also with a wider gap and the cosine kernel), 2-8 and 16; neuromechanical at Wo 1-8;
-## impedance at Wo 2-8 -> docs/placement.md (resumable)
+## peristalsis at Wo 0.3, 1 (also with a wider gap and the cosine kernel), 0.5, 2-8 and 16; neuromechanical at Wo 0.5-8;
+## impedance at Wo 0.5 and 2-8 -> docs/placement.md (resumable)
 bench-placement: $(STAMP)
 	$(BIN)/python benchmarks/placement.py --jobs $(JOBS)
 

@@ -26,7 +26,7 @@ the `standard` preset with the grid changed:
   `placement-gap`.
 - ``cosine``: the ``wo1`` runs on 128 x 80 and 160 x 100 with the SPEC's
   cosine kernel: is the band the 3-point kernel's? Sweep `placement-cosine`.
-- ``mid``: peristalsis at Wo = 2, 4 and 8, 4 periods as `make sweep-wo`
+- ``mid``: peristalsis at Wo = 0.5, 2, 4 and 8, 4 periods as `make sweep-wo`
   runs it, on 128 x 80, 160 x 100 and 256 x 160, each against 256 x 160's
   placement mean at its Wo. Sweep `placement-mid`.
 - ``mid-others``: the same for impedance and neuromechanical pumping, two
@@ -80,14 +80,15 @@ SWEEPS["gap"] = _sweep("placement-gap", "peristalsis", (128, 256), 1.0, 2, {"str
 # is the band the 3-point kernel's? The wo1 runs with the SPEC's cosine kernel
 SWEEPS["cosine"] = _sweep("placement-cosine", "peristalsis", (128, 160), 1.0, 2, {"solver.delta_kernel": "cosine"})
 # peristalsis between the extremes, as `make sweep-wo` runs it (4 periods): does 128 x 80 or 160 x 100
-# follow 256 x 160 at Wo 2, 4 and 8?
+# follow 256 x 160 at the Wo of `make sweep-wo` that have no 600^2 run (0.5, 2, 4 and 8)?
+MID_WO = [0.5, 2.0, 4.0, 8.0]
 SWEEPS["mid"] = {**_sweep("placement-mid", "peristalsis", (128, 160, 256), None, 4),
-                 "grid": {"fluid.wo": [2.0, 4.0, 8.0], "grid.shift_y": list(SHIFTS)}}
-# the other two mechanisms there, two placements each (no finer run of theirs between Wo 1 and 16)
+                 "grid": {"fluid.wo": MID_WO, "grid.shift_y": list(SHIFTS)}}
+# the other two mechanisms there, two placements each
 SWEEPS["mid-others"] = {**SWEEPS["mid"], "name": "placement-mid-others",
                         "scenes": {"mechanism": {m: str(ROOT / "sweeps" / "scenes" / f"{m}.yaml")
                                                  for m in ("impedance", "neuromechanical")}},
-                        "grid": {"fluid.wo": [2.0, 4.0, 8.0], "grid.shift_y": [0.0, 0.5]}}
+                        "grid": {"fluid.wo": MID_WO, "grid.shift_y": [0.0, 0.5]}}
 
 
 def walls_in_cells(scene) -> tuple[float, float, float]:
@@ -205,7 +206,7 @@ def yardstick(cube) -> float:
 
 
 def mid_table(cube, mech) -> str:
-    """Wo 2-8: each run's per-period flow and u_mean against 256 x 160's placement mean at the same Wo."""
+    """Wo 0.5-8: each run's per-period flow and u_mean against 256 x 160's placement mean at the same Wo."""
     lines = ["| Wo | grid | shift_y | per-period u/U | u_mean | against 256 x 160's placement mean |",
              "|---|---|---|---|---|---|"]
     for wo in cube.wo.values:
@@ -227,7 +228,7 @@ TITLES = {"wo1": "Peristalsis, Wo = 1, 2 periods", "wo03": "Peristalsis, Wo = 0.
           "wo16": "Peristalsis, Wo = 16, 8 periods (settled)",
           "gap": "Peristalsis, Wo = 1, 2 periods, contraction 0.5 (a 0.5 d gap)",
           "cosine": "Peristalsis, Wo = 1, 2 periods, the cosine kernel",
-          "mid": "at Wo = 2, 4 and 8, 4 periods"}       # after the mechanism's name
+          "mid": "at Wo = 0.5, 2, 4 and 8, 4 periods"}       # after the mechanism's name
 
 
 def main():

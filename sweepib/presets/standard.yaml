@@ -15,9 +15,10 @@
 # - where the loop sits in its cells (the 3-point kernel's doing: the cosine
 #   kernel's band is 1.6 %, at +36 %) moves peristalsis here by 23 % (Wo = 1),
 #   15 % (Wo = 0.3), 28-41 % (Wo 2-8) and 35 % (Wo = 16, settled): -16 ... +5 %
-#   and -13 ... +2 % against 600^2, -32 ... +5 % at Wo 2-8 (4 periods) against 256 x 160's
-#   placement mean, over four placements (`grid.shift_y`), this box being the
-#   highest at every Wo (+5 %); neuromechanical by 3.6 % (docs/placement.md).
+#   and -13 ... +2 % against 600^2, -32 ... +5 % at Wo 2-8 (4 periods; Wo 0.5:
+#   -10 ... +8 %) against 256 x 160's placement mean, over four placements
+#   (`grid.shift_y`), this box being the highest at every Wo (+5 % at Wo 1-8);
+#   neuromechanical by 3.6 % (docs/placement.md).
 #   160 x 100 holds peristalsis at Wo <= 1 within 5 % at every placement but
 #   spans -16 ... -2 % at Wo 2-8 (-10 to -14 % in this box), so it was not
 #   adopted (its `make sweep-wo`: 18 min 19 s);
@@ -40,8 +41,9 @@
 #   is within 1 % over 2 periods (2.8 h per 2-period run on one core).
 #   At Wo = 0.3 +11 % against 512 x 320 (second period -3.6 %), whose contraction
 #   (0.50-0.52) is still falling; at Wo = 16 the flow scatters +-15 % per beat
-#   (docs/coupling.md): no 5 % claim at either. At Wo 2, 4, 8 (4 periods): +0.7, -8.0,
-#   -5.8 % against 256 x 160 (-3.3, -13.5, +11.5 % moved half a cell), the
+#   (docs/coupling.md): no 5 % claim at either. At Wo 0.5, 2, 4, 8 (4 periods):
+#   -11.7, +0.7, -8.0, -5.8 % against 256 x 160 (-11.8, -3.3, -13.5, +11.5 %
+#   moved half a cell), the
 #   beats scattering by up to +-30 % about a 4-period mean (docs/placement.md).
 # Time-step error at 128^2: < 0.03 %.
 # Run length (docs/settling.md, docs/coupling.md): peristalsis settles within
