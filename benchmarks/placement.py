@@ -62,9 +62,11 @@ SHIFTS = (0.0, 0.25, 0.5, 0.75)
 SMALL_FLOW = 0.1   # u/U: below it (impedance's net flow at Wo <= 8) differences are given in U, not per cent
 
 
-def _sweep(name, mech, grids, wo, periods, extra=None) -> dict:
+def _sweep(name, mechs, grids, wo, periods, extra=None) -> dict:
+    """The `standard` preset over SHIFTS on ``grids`` (n x 5n/8) for the mechanisms ``mechs`` (one name or several)."""
     return {"name": name, "preset": "standard",
-            "scenes": {"mechanism": {mech: str(ROOT / "sweeps" / "scenes" / f"{mech}.yaml")}},
+            "scenes": {"mechanism": {m: str(ROOT / "sweeps" / "scenes" / f"{m}.yaml")
+                                     for m in ((mechs,) if isinstance(mechs, str) else mechs)}},
             "set": {"outputs.boundary": False, "time.periods": periods, **({"fluid.wo": wo} if wo else {}),
                     **(extra or {})},
             "grid": {"grid.shift_y": list(SHIFTS)},
@@ -85,9 +87,7 @@ MID_WO = [0.5, 2.0, 4.0, 8.0]
 SWEEPS["mid"] = {**_sweep("placement-mid", "peristalsis", (128, 160, 256), None, 4),
                  "grid": {"fluid.wo": MID_WO, "grid.shift_y": list(SHIFTS)}}
 # the other two mechanisms there, two placements each
-SWEEPS["mid-others"] = {**SWEEPS["mid"], "name": "placement-mid-others",
-                        "scenes": {"mechanism": {m: str(ROOT / "sweeps" / "scenes" / f"{m}.yaml")
-                                                 for m in ("impedance", "neuromechanical")}},
+SWEEPS["mid-others"] = {**_sweep("placement-mid-others", ("impedance", "neuromechanical"), (128, 160, 256), None, 4),
                         "grid": {"fluid.wo": MID_WO, "grid.shift_y": [0.0, 0.5]}}
 
 
@@ -260,8 +260,9 @@ def main():
                 page += [f"## {str(mech).capitalize()} {TITLES['mid']}", "", mid_table(cube, mech), ""]
                 for wo in cube.wo.values:
                     x = cube.sel(wo=wo, mechanism=mech)
+                    u = yardstick(x)
                     page += [f"Wo = {float(wo):g}, across the placements, against 256 x 160's placement mean: "
-                             f"{value(yardstick(x))} U.", "", spread_table(x, False, (yardstick(x), "")), ""]
+                             f"{value(u)} U.", "", spread_table(x, False, (u, "")), ""]
             continue
         if part == "gap":      # no 600^2 run has this gap: the finest grid's placements are the yardstick
             refs[part] = (yardstick(cube.isel(mechanism=0)), "256 x 160's placement mean")
