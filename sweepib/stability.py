@@ -65,9 +65,12 @@ A_BEAM_DF = 14.0
 # the cosine kernel's. Their weights, 3.2 and 4.3, put the law below or
 # within 1.5 % of every limit at ds = h/2 of that map (with the tethers'
 # weight `auto` stepped at 0.80-0.92 of those limits, and at ds = h/4 past
-# them). Beams of passive walls take the tethers' weight on A_BEAM_PASSIVE,
-# a long-run weight already 4x A_BEAM. The divergence-free coupling uses
-# Peskin's kernel: weights 1.
+# them). Beams of passive walls take the same beam weight on A_BEAM_PASSIVE:
+# with the tethers' weight there, impedance under `standard` diverged at
+# t/T = 0.39 on 384 x 240 at Wo 2, 4 and 8 (the passive beams set its step
+# from about 260 cells across the box up; coarser grids are tether-bound),
+# and ran 4 periods at Wo 2 and 8 with this one (docs/placement.md). The divergence-free
+# coupling uses Peskin's kernel: weights 1.
 KERNEL_WEIGHT = {"cosine": {"tether": 1.0, "spring": 1.0, "beam": 1.0},
                  "three_point": {"tether": 1.36, "spring": 3.2, "beam": 4.3}}
 
@@ -107,7 +110,7 @@ def effective_stiffness(forces, h: float, ds: float, k_muscle: float = 0.0,
             k = max(k, w["spring"] * A_SPRING * f.k / h ** 2)
         elif isinstance(f, BeamForce):
             passive = moving_walls or not np.isin(f.triples[:, 1], tethered).all()
-            a = A_BEAM_DF if divergence_free else w["tether"] * A_BEAM_PASSIVE if passive else w["beam"] * A_BEAM
+            a = A_BEAM_DF if divergence_free else w["beam"] * (A_BEAM_PASSIVE if passive else A_BEAM)
             k = max(k, a * f.k / h ** 4 * math.sqrt(h / (2 * ds)))
     return max(k, w["tether"] * (k_tether + A_MUSCLE * k_muscle))
 

@@ -127,11 +127,14 @@ def test_effective_stiffness_adds_muscles_to_tethers():
     assert k == pytest.approx(sc.structure.k_target + A_MUSCLE * 1e8)
 
 
-def test_passive_walls_get_the_long_run_beam_law():
-    """Untethered beam points take A_BEAM_PASSIVE; fully tethered walls keep A_BEAM."""
+@pytest.mark.parametrize("kernel", ["cosine", "three_point"])
+def test_passive_walls_get_the_long_run_beam_law(kernel):
+    """Untethered beam points take A_BEAM_PASSIVE; fully tethered walls keep A_BEAM, under either kernel
+    (the 3-point kernel's beam weight on both: with the tethers' weight on passive beams, impedance
+    diverged at t/T = 0.39 on 384 x 240 at every Wo tried, docs/placement.md)."""
     from sweepib.stability import A_BEAM, A_BEAM_PASSIVE
     over = {"grid.nx": 128, "grid.ny": 128, "structure.k_beam": 1e-17 * 4 ** 4,   # beam-limited
-            "solver.coupling": "delta"}
+            "solver.coupling": "delta", "solver.delta_kernel": kernel}
     k = {name: Model(_scene(name, **over)).k_eff for name in ("peristalsis", "impedance", "neuromechanical")}
     assert k["impedance"] == pytest.approx(k["peristalsis"] * A_BEAM_PASSIVE / A_BEAM)
     assert k["neuromechanical"] == pytest.approx(k["impedance"], rel=1e-3)   # + its small muscle term
