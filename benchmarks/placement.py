@@ -31,8 +31,15 @@ the `standard` preset with the grid changed:
   placement mean at its Wo. Sweep `placement-mid`.
 - ``mid-others``: the same for impedance and neuromechanical pumping, two
   placements (shift_y 0 and 0.5). Sweep `placement-mid-others`.
+- ``mid-192``: peristalsis and neuromechanical pumping at Wo = 2, 4 and 8
+  on 192 x 120, two placements: does a grid between 160 x 100 and
+  256 x 160 hold 5 % where 160 x 100 does not? Sweep `placement-mid-192`.
+- ``mid-ref``: the three mechanisms at Wo = 0.5, 2, 4 and 8 (impedance from
+  Wo = 2, where it pumps) on 384 x 240 in the presets' box, 4 periods: is
+  256 x 160, the yardstick of ``mid`` and ``mid-others``, itself within
+  5 %? The coarser grids' runs against it. Sweep `placement-mid-ref`.
 
-    .venv/bin/python benchmarks/placement.py [--parts wo1 wo03 neuromechanical wo16 gap cosine mid mid-others] [--jobs 2]
+    .venv/bin/python benchmarks/placement.py [--parts wo1 wo03 neuromechanical wo16 gap cosine mid mid-others mid-192 mid-ref] [--jobs 2]
     .venv/bin/python benchmarks/placement.py --analyse-only
 
 Jobs under results/bench/<sweep>/ (resumable). Writes docs/placement.md
@@ -89,6 +96,14 @@ SWEEPS["mid"] = {**_sweep("placement-mid", "peristalsis", (128, 160, 256), None,
 # the other two mechanisms there, two placements each
 SWEEPS["mid-others"] = {**_sweep("placement-mid-others", ("impedance", "neuromechanical"), (128, 160, 256), None, 4),
                         "grid": {"fluid.wo": MID_WO, "grid.shift_y": [0.0, 0.5]}}
+# is a grid between 160 x 100 and 256 x 160 within 5 % too? Two placements of 192 x 120 where 160 x 100 is not
+SWEEPS["mid-192"] = {**_sweep("placement-mid-192", ("peristalsis", "neuromechanical"), (192,), None, 4),
+                     "grid": {"fluid.wo": MID_WO[1:], "grid.shift_y": [0.0, 0.5]}}
+# and is 256 x 160 itself within 5 % at Wo 0.5-8? One finer grid, in its own box
+SWEEPS["mid-ref"] = {**_sweep("placement-mid-ref", ("peristalsis", "neuromechanical", "impedance"), (384,), None, 4),
+                     "grid": {"fluid.wo": MID_WO},
+                     # impedance pumps no flow at Wo 0.5; its Wo = 4 run (23 min at the passive beams' step) is not run
+                     "exclude": [{"mechanism": "impedance", "fluid.wo": [0.5, 4.0]}]}
 
 
 def walls_in_cells(scene) -> tuple[float, float, float]:
@@ -223,6 +238,30 @@ def mid_table(cube, mech) -> str:
     return "\n".join(lines)
 
 
+def ref_table(ref, sources) -> str:
+    """Wo 0.5-8: each coarser grid that a cube of ``sources`` holds (its own box, and its placements' range)
+    against the one finer run of ``ref`` at the same mechanism and Wo."""
+    lines = ["| mechanism | Wo | 384 x 240: per-period u/U | u_mean | grid | placements | own box against 384 x 240 | "
+             "min, max against 384 x 240 | placement mean against 384 x 240 |", "|---|---|---|---|---|---|---|---|---|"]
+    for mech in ref.mechanism.values:
+        for wo in ref.wo.values:
+            r = ref.sel(mechanism=mech, wo=wo).squeeze()
+            if str(r.status.values) != "ok":
+                if str(r.status.values) != "excluded":
+                    lines.append(f"| {mech} | {float(wo):g} | {r.status.values} | – | – | – | – | – | – |")
+                continue
+            u_ref, head = float(r.u_mean), ", ".join(value(v) for v in pulses(r))
+            for n, x in sorted((int(n), c.sel(mechanism=mech, wo=wo, nx=n)) for c in sources
+                               if mech in c.mechanism.values and wo in c.wo.values for n in c.nx.values):
+                u = [flow(y, False) for y in ok_placements(x)]
+                own = x.sel(shift_y=0.0)
+                lines.append(f"| {mech} | {float(wo):g} | {head} | {value(u_ref) if head else ''} | {n} x {int(own.ny)} | "
+                             f"{len(u)} | {against(float(own.u_mean), u_ref) if str(own.status.values) == 'ok' else '–'} | "
+                             f"{against(min(u), u_ref)}, {against(max(u), u_ref)} | {against(float(np.mean(u)), u_ref)} |")
+                head = ""
+    return "\n".join(lines)
+
+
 TITLES = {"wo1": "Peristalsis, Wo = 1, 2 periods", "wo03": "Peristalsis, Wo = 0.3, 2 periods",
           "neuromechanical": "Neuromechanical pumping, Wo = 1, 4 periods",
           "wo16": "Peristalsis, Wo = 16, 8 periods (settled)",
@@ -240,7 +279,7 @@ def main():
     refs = references()
     page = ["# Placement: where the loop sits in its cells", "",
             "Command: `.venv/bin/python benchmarks/placement.py` (sweeps `placement-wo1`, `placement-wo03`, "
-            "`placement-neuromechanical`, `placement-wo16`, `placement-gap`, `placement-cosine`, `placement-mid` and `placement-mid-others`, jobs under `results/bench/<sweep>/`, cubes "
+            "`placement-neuromechanical`, `placement-wo16`, `placement-gap`, `placement-cosine`, `placement-mid`, `placement-mid-others`, `placement-mid-192` and `placement-mid-ref`, jobs under `results/bench/<sweep>/`, cubes "
             "`results/bench/<sweep>.nc`). Every run is the `standard` preset (cropped box, the 3-point kernel "
             "for peristalsis, the divergence-free coupling and `k_muscle: auto` for neuromechanical pumping, "
             "dt auto) with the grid and `grid.shift_y` changed: the box moved down by that fraction of a cell, "
@@ -255,7 +294,16 @@ def main():
         if not kept.exists():
             continue
         cube, settled = io.read(kept), part == "wo16"
-        if part.startswith("mid"):
+        if part == "mid-ref":
+            sources = [io.read(OUT / f"{SWEEPS[p]['name']}.nc") for p in ("mid", "mid-others", "mid-192")]
+            page += ["## Wo = 0.5, 2, 4 and 8 against 384 x 240", "",
+                     "One run per mechanism and Wo on 384 x 240 (4 periods, the presets' box at shift_y 0), and the "
+                     "runs of the sections above against it (4 placements for peristalsis, 2 for the "
+                     "others), with 192 x 120 at 2 placements (sweep `placement-mid-192`).", "", ref_table(cube, sources), ""]
+            continue
+        if part == "mid-192":      # its runs are rows of mid-ref's table
+            continue
+        if part in ("mid", "mid-others"):
             for mech in cube.mechanism.values:
                 page += [f"## {str(mech).capitalize()} {TITLES['mid']}", "", mid_table(cube, mech), ""]
                 for wo in cube.wo.values:

@@ -15,12 +15,14 @@
 # - where the loop sits in its cells (the 3-point kernel's doing: the cosine
 #   kernel's band is 1.6 %, at +36 %) moves peristalsis here by 23 % (Wo = 1),
 #   15 % (Wo = 0.3), 28-41 % (Wo 2-8) and 35 % (Wo = 16, settled): -16 ... +5 %
-#   and -13 ... +2 % against 600^2, -32 ... +5 % at Wo 2-8 (4 periods; Wo 0.5:
-#   -10 ... +8 %) against 256 x 160's placement mean, over four placements
-#   (`grid.shift_y`), this box being the highest at every Wo (+5 % at Wo 1-8);
-#   neuromechanical by 3.6 % (docs/placement.md).
+#   and -13 ... +2 % against 600^2, -29 ... +9 % at Wo 0.5-8 (4 periods)
+#   against 384 x 240, over four placements (`grid.shift_y`), this box being
+#   the highest at every Wo (+5.3 % at Wo 1, +6.5 ... +8.7 % at Wo 0.5-8);
+#   neuromechanical by 3.6 % (docs/placement.md). Of the grids measured only
+#   256 x 160 holds peristalsis within 5 % of 384 x 240 at Wo 0.5-8 in this
+#   box (+0.8 ... +1.9 %; its runs take about 5x as long).
 #   160 x 100 holds peristalsis at Wo <= 1 within 5 % at every placement but
-#   spans -16 ... -2 % at Wo 2-8 (-10 to -14 % in this box), so it was not
+#   spans -14 ... +1 % at Wo 2-8 against 384 x 240 (-9 to -12 % in this box), so it was not
 #   adopted (its `make sweep-wo`: 18 min 19 s);
 # - peristalsis: +5.3 % (Wo = 1), +1.5 % (Wo = 0.3), +14 % (Wo = 16, where a
 #   2-period mean is a start-up; the settled flow has converged with neither
@@ -28,8 +30,8 @@
 #   4.00, 4.34, 3.81 U from 128 x 80 up) against 600^2 (docs/kernel.md);
 # - impedance: |du| <= 0.005 U at Wo <= 1 (its net flow is zero there); at
 #   Wo = 16 -0.086 U here against -0.045 U on 256 x 160 (cosine kernel
-#   -0.014 and -0.055 U); at Wo 2-8 (4 periods) off by 0.002-0.025 U against 256 x 160
-#   (-0.006 to -0.033 U; docs/placement.md);
+#   -0.014 and -0.055 U); at Wo 2 and 8 (4 periods) off by 0.004 and 0.035 U against 384 x 240
+#   (-0.004 and -0.027 U; at Wo 4 0.009 U against 256 x 160; docs/placement.md);
 # - neuromechanical (k_muscle auto, 5780 here; every grid contracts 0.80-0.81):
 #   at Wo = 1 0.808 U over 2 periods against 0.851 U at 600^2 (-5.1 %), but as
 #   run here (4 periods) 0.786 U: -7.6 % against 600^2's 2 periods, -10.8 %
@@ -42,9 +44,10 @@
 #   At Wo = 0.3 +11 % against 512 x 320 (second period -3.6 %), whose contraction
 #   (0.50-0.52) is still falling; at Wo = 16 the flow scatters +-15 % per beat
 #   (docs/coupling.md): no 5 % claim at either. At Wo 0.5, 2, 4, 8 (4 periods):
-#   -11.7, +0.7, -8.0, -5.8 % against 256 x 160 (-11.8, -3.3, -13.5, +11.5 %
-#   moved half a cell), the
-#   beats scattering by up to +-30 % about a 4-period mean (docs/placement.md).
+#   -9.5, +7.1, +3.0, -0.8 % against 384 x 240 (-9.8, +2.9, -3.1, +17.5 %
+#   moved half a cell), the beats scattering by up to +-30 % about a 4-period
+#   mean; 256 x 160 is +5.7, +9.5 and +6.1 % at Wo 2-8, so no grid up to it
+#   holds 5 % there (docs/placement.md).
 # Time-step error at 128^2: < 0.03 %.
 # Run length (docs/settling.md, docs/coupling.md): peristalsis settles within
 # 0.1 U in 1-2 periods at every Wo. Under the divergence-free coupling the
