@@ -34,8 +34,8 @@ the `standard` preset with the grid changed:
 - ``mid-192``: peristalsis and neuromechanical pumping at Wo = 2, 4 and 8
   on 192 x 120, two placements: does a grid between 160 x 100 and
   256 x 160 hold 5 % where 160 x 100 does not? Sweep `placement-mid-192`.
-- ``mid-ref``: the three mechanisms at Wo = 0.5, 2, 4 and 8 (impedance from
-  Wo = 2, where it pumps) on 384 x 240 in the presets' box, 4 periods: is
+- ``mid-ref``: peristalsis and neuromechanical pumping at Wo = 0.5, 2, 4
+  and 8, impedance at Wo 2 and 8, on 384 x 240 in the presets' box, 4 periods: is
   256 x 160, the yardstick of ``mid`` and ``mid-others``, itself within
   5 %? The coarser grids' runs against it. Sweep `placement-mid-ref`.
 
