@@ -251,8 +251,9 @@ def ref_table(ref, sources) -> str:
                     lines.append(f"| {mech} | {float(wo):g} | {r.status.values} | – | – | – | – | – | – |")
                 continue
             u_ref, head = float(r.u_mean), ", ".join(value(v) for v in pulses(r))
-            for n, x in sorted((int(n), c.sel(mechanism=mech, wo=wo, nx=n)) for c in sources
-                               if mech in c.mechanism.values and wo in c.wo.values for n in c.nx.values):
+            for n, x in sorted([(int(n), c.sel(mechanism=mech, wo=wo, nx=n)) for c in sources
+                                if mech in c.mechanism.values and wo in c.wo.values for n in c.nx.values],
+                               key=lambda grid: grid[0]):
                 u = [flow(y, False) for y in ok_placements(x)]
                 own = x.sel(shift_y=0.0)
                 lines.append(f"| {mech} | {float(wo):g} | {head} | {value(u_ref) if head else ''} | {n} x {int(own.ny)} | "
