@@ -35,11 +35,14 @@ the `standard` preset with the grid changed:
   on 192 x 120, two placements: does a grid between 160 x 100 and
   256 x 160 hold 5 % where 160 x 100 does not? Sweep `placement-mid-192`.
 - ``mid-ref``: peristalsis and neuromechanical pumping at Wo = 0.5, 2, 4
-  and 8, impedance at Wo 2 and 8, on 384 x 240 in the presets' box, 4 periods: is
+  and 8, impedance at Wo 2, 4 and 8, on 384 x 240 in the presets' box, 4 periods: is
   256 x 160, the yardstick of ``mid`` and ``mid-others``, itself within
   5 %? The coarser grids' runs against it. Sweep `placement-mid-ref`.
+- ``mid-512``: neuromechanical pumping at Wo = 2 on 512 x 320 in the same
+  box, 4 periods (2 h 15 min of one core): is 384 x 240 converged where
+  `standard` misses 5 % by least? Sweep `placement-mid-512`.
 
-    .venv/bin/python benchmarks/placement.py [--parts wo1 wo03 neuromechanical wo16 gap cosine mid mid-others mid-192 mid-ref] [--jobs 2]
+    .venv/bin/python benchmarks/placement.py [--parts wo1 wo03 neuromechanical wo16 gap cosine mid mid-others mid-192 mid-ref mid-512] [--jobs 2]
     .venv/bin/python benchmarks/placement.py --analyse-only
 
 Jobs under results/bench/<sweep>/ (resumable). Writes docs/placement.md
@@ -102,8 +105,10 @@ SWEEPS["mid-192"] = {**_sweep("placement-mid-192", ("peristalsis", "neuromechani
 # and is 256 x 160 itself within 5 % at Wo 0.5-8? One finer grid, in its own box
 SWEEPS["mid-ref"] = {**_sweep("placement-mid-ref", ("peristalsis", "neuromechanical", "impedance"), (384,), None, 4),
                      "grid": {"fluid.wo": MID_WO},
-                     # impedance pumps no flow at Wo 0.5; its Wo = 4 run (23 min at the passive beams' step) is not run
-                     "exclude": [{"mechanism": "impedance", "fluid.wo": [0.5, 4.0]}]}
+                     # impedance pumps no flow at Wo 0.5
+                     "exclude": [{"mechanism": "impedance", "fluid.wo": 0.5}]}
+# is 384 x 240 itself converged for neuromechanical pumping? One finer run where standard misses 5 % by least
+SWEEPS["mid-512"] = {**_sweep("placement-mid-512", "neuromechanical", (512,), None, 4), "grid": {"fluid.wo": [2.0]}}
 
 
 def walls_in_cells(scene) -> tuple[float, float, float]:
@@ -263,6 +268,46 @@ def ref_table(ref, sources) -> str:
     return "\n".join(lines)
 
 
+def order_of(u, h) -> tuple[float, float]:
+    """The observed order p and the extrapolated value of three runs ``u`` on spacings ``h`` (coarse to fine,
+    any ratios): p solves (u0 - u1) / (u1 - u2) = (h0^p - h1^p) / (h1^p - h2^p); NaNs where the
+    differences change sign (no monotone approach to fit)."""
+    d0, d1 = u[0] - u[1], u[1] - u[2]
+    f = lambda p: (h[0] ** p - h[1] ** p) / (h[1] ** p - h[2] ** p) - d0 / d1   # rises with p
+    lo, hi = 0.05, 8.0
+    if d0 * d1 <= 0 or f(lo) > 0 or f(hi) < 0:
+        return np.nan, np.nan
+    for _ in range(60):
+        lo, hi = (lo, 0.5 * (lo + hi)) if f(0.5 * (lo + hi)) > 0 else (0.5 * (lo + hi), hi)
+    p = 0.5 * (lo + hi)
+    return p, u[2] - d1 * h[2] ** p / (h[1] ** p - h[2] ** p)
+
+
+def ladder_table(finest, ref, sources) -> str:
+    """Neuromechanical pumping at the Wo of ``finest`` (one 512 x 320 run): every grid's own box, coarse to fine,
+    against 384 x 240 (``ref``) and against the finest run."""
+    wo, mech = float(finest.wo.values[0]), "neuromechanical"
+    top = finest.sel(mechanism=mech, wo=wo).squeeze()
+    runs = sorted([(int(n), c.sel(mechanism=mech, wo=wo, nx=n, shift_y=0.0)) for c in sources
+                   if mech in c.mechanism.values and wo in c.wo.values for n in c.nx.values], key=lambda g: g[0])
+    runs += [(384, ref.sel(mechanism=mech, wo=wo).squeeze()), (int(top.nx), top)]
+    u384, u512 = float(runs[-2][1].u_mean), float(top.u_mean)
+    lines = [f"| grid | dt (s) | per-period u/U | peak contraction per pulse | u_mean | against 384 x 240 | "
+             f"against 512 x 320 | wall (s) |", "|---|---|---|---|---|---|---|---|"]
+    for n, x in runs:
+        c = x.contraction_pulse.values[np.isfinite(x.contraction_pulse.values)]
+        lines.append(f"| {n} x {int(x.ny)} | {float(x.dt):.3g} | {', '.join(f'{v:.3f}' for v in pulses(x))} | "
+                     f"{', '.join(f'{v:.2f}' for v in c)} | {float(x.u_mean):.3f} | "
+                     f"{against(float(x.u_mean), u384)} | {against(float(x.u_mean), u512)} | {float(x.wall_time):.0f} |")
+    three = [x for n, x in runs if n in (256, 384, 512)]
+    p, u_inf = order_of([float(x.u_mean) for x in three], [1 / int(x.nx) for x in three])
+    fit = (f"256 x 160, 384 x 240 and 512 x 320 approach monotonically with an observed order {p:.2f}; "
+           f"extrapolated u_mean {u_inf:.3f} U, which puts 384 x 240 at {against(u384, u_inf)} and 128 x 80 at "
+           f"{against(float(runs[0][1].u_mean), u_inf)}." if np.isfinite(p) else
+           "256 x 160, 384 x 240 and 512 x 320 do not approach monotonically: no order or extrapolation is fitted.")
+    return "\n".join(lines) + "\n\n" + fit
+
+
 TITLES = {"wo1": "Peristalsis, Wo = 1, 2 periods", "wo03": "Peristalsis, Wo = 0.3, 2 periods",
           "neuromechanical": "Neuromechanical pumping, Wo = 1, 4 periods",
           "wo16": "Peristalsis, Wo = 16, 8 periods (settled)",
@@ -280,7 +325,7 @@ def main():
     refs = references()
     page = ["# Placement: where the loop sits in its cells", "",
             "Command: `.venv/bin/python benchmarks/placement.py` (sweeps `placement-wo1`, `placement-wo03`, "
-            "`placement-neuromechanical`, `placement-wo16`, `placement-gap`, `placement-cosine`, `placement-mid`, `placement-mid-others`, `placement-mid-192` and `placement-mid-ref`, jobs under `results/bench/<sweep>/`, cubes "
+            "`placement-neuromechanical`, `placement-wo16`, `placement-gap`, `placement-cosine`, `placement-mid`, `placement-mid-others`, `placement-mid-192`, `placement-mid-ref` and `placement-mid-512`, jobs under `results/bench/<sweep>/`, cubes "
             "`results/bench/<sweep>.nc`). Every run is the `standard` preset (cropped box, the 3-point kernel "
             "for peristalsis, the divergence-free coupling and `k_muscle: auto` for neuromechanical pumping, "
             "dt auto) with the grid and `grid.shift_y` changed: the box moved down by that fraction of a cell, "
@@ -303,6 +348,13 @@ def main():
                      "others), with 192 x 120 at 2 placements (sweep `placement-mid-192`).", "", ref_table(cube, sources), ""]
             continue
         if part == "mid-192":      # its runs are rows of mid-ref's table
+            continue
+        if part == "mid-512":
+            sources = [io.read(OUT / f"{SWEEPS[p]['name']}.nc") for p in ("mid-others", "mid-192")]
+            page += [f"## Neuromechanical pumping, Wo = {float(cube.wo.values[0]):g}: is 384 x 240 converged?", "",
+                     "One 512 x 320 run (sweep `placement-mid-512`, 4 periods, the presets' box) above every grid's "
+                     "own box (shift_y 0).", "",
+                     ladder_table(cube, io.read(OUT / f"{SWEEPS['mid-ref']['name']}.nc"), sources), ""]
             continue
         if part in ("mid", "mid-others"):
             for mech in cube.mechanism.values:

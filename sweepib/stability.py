@@ -69,7 +69,7 @@ A_BEAM_DF = 14.0
 # with the tethers' weight there, impedance under `standard` diverged at
 # t/T = 0.39 on 384 x 240 at Wo 2, 4 and 8 (the passive beams set its step
 # from about 260 cells across the box up; coarser grids are tether-bound),
-# and ran 4 periods at Wo 2 and 8 with this one (docs/placement.md). The divergence-free
+# and ran 4 periods at all three with this one (docs/placement.md). The divergence-free
 # coupling uses Peskin's kernel: weights 1.
 KERNEL_WEIGHT = {"cosine": {"tether": 1.0, "spring": 1.0, "beam": 1.0},
                  "three_point": {"tether": 1.36, "spring": 3.2, "beam": 4.3}}

@@ -72,3 +72,17 @@ def test_the_engines_k_muscle_law_is_the_fit_on_the_contraction_page(clone):
     assert fit, "no fitted law on the rebuilt page"
     assert tuple(map(float, fit.groups())) == (K_INF, K_AMP, K_POW)
     assert H_REF == 5e-4 / 256
+
+
+def test_three_grid_order_recovers_a_known_order_at_uneven_ratios():
+    """placement.py's ladder fit: u = u_inf + C h^p on 256, 384 and 512 cells (ratios 1.5 and 1.33)
+    gives back p and u_inf; a ladder that turns back gives no fit."""
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    from placement import order_of
+    h = [1 / 256, 1 / 384, 1 / 512]
+    for p in (0.7, 1.0, 2.0, 3.5):
+        for c in (40.0, -40.0):
+            u = [2.1 + c * x ** p * 256 ** p / 40 for x in h]
+            got_p, got_u = order_of(u, h)
+            assert abs(got_p - p) < 1e-6 and abs(got_u - 2.1) < 1e-9
+    assert all(map(lambda v: v != v, order_of([2.0, 2.2, 2.1], h)))

@@ -30,8 +30,8 @@
 #   4.00, 4.34, 3.81 U from 128 x 80 up) against 600^2 (docs/kernel.md);
 # - impedance: |du| <= 0.005 U at Wo <= 1 (its net flow is zero there); at
 #   Wo = 16 -0.086 U here against -0.045 U on 256 x 160 (cosine kernel
-#   -0.014 and -0.055 U); at Wo 2 and 8 (4 periods) off by 0.004 and 0.035 U against 384 x 240
-#   (-0.004 and -0.027 U; at Wo 4 0.009 U against 256 x 160; docs/placement.md);
+#   -0.014 and -0.055 U); at Wo 2, 4 and 8 (4 periods) off by 0.004, 0.012 and 0.035 U against
+#   384 x 240 (-0.004, -0.007 and -0.027 U; docs/placement.md);
 # - neuromechanical (k_muscle auto, 5780 here; every grid contracts 0.80-0.81):
 #   at Wo = 1 0.808 U over 2 periods against 0.851 U at 600^2 (-5.1 %), but as
 #   run here (4 periods) 0.786 U: -7.6 % against 600^2's 2 periods, -10.8 %
