@@ -38,9 +38,11 @@ the `standard` preset with the grid changed:
   and 8, impedance at Wo 2, 4 and 8, on 384 x 240 in the presets' box, 4 periods: is
   256 x 160, the yardstick of ``mid`` and ``mid-others``, itself within
   5 %? The coarser grids' runs against it. Sweep `placement-mid-ref`.
-- ``mid-512``: neuromechanical pumping at Wo = 2 on 512 x 320 in the same
-  box, 4 periods (2 h 15 min of one core): is 384 x 240 converged where
-  `standard` misses 5 % by least? Sweep `placement-mid-512`.
+- ``mid-512``: neuromechanical pumping and peristalsis at Wo = 2, and
+  peristalsis at Wo = 8, on 512 x 320 in the same box, 4 periods (about
+  2 h 15 min and 1 h of one core each): is 384 x 240 converged where
+  `standard`'s neuromechanical pumping misses 5 % by least, and where its
+  peristalsis misses by most? Sweep `placement-mid-512`.
 
     .venv/bin/python benchmarks/placement.py [--parts wo1 wo03 neuromechanical wo16 gap cosine mid mid-others mid-192 mid-ref mid-512] [--jobs 2]
     .venv/bin/python benchmarks/placement.py --analyse-only
@@ -107,8 +109,10 @@ SWEEPS["mid-ref"] = {**_sweep("placement-mid-ref", ("peristalsis", "neuromechani
                      "grid": {"fluid.wo": MID_WO},
                      # impedance pumps no flow at Wo 0.5
                      "exclude": [{"mechanism": "impedance", "fluid.wo": 0.5}]}
-# is 384 x 240 itself converged for neuromechanical pumping? One finer run where standard misses 5 % by least
-SWEEPS["mid-512"] = {**_sweep("placement-mid-512", "neuromechanical", (512,), None, 4), "grid": {"fluid.wo": [2.0]}}
+# is 384 x 240 itself converged? 512 x 320 where standard's neuromechanical pumping misses 5 % by least (Wo 2)
+# and its peristalsis by most (Wo 8)
+SWEEPS["mid-512"] = {**_sweep("placement-mid-512", ("neuromechanical", "peristalsis"), (512,), None, 4),
+                     "grid": {"fluid.wo": [2.0, 8.0]}, "exclude": [{"mechanism": "neuromechanical", "fluid.wo": 8.0}]}
 
 
 def walls_in_cells(scene) -> tuple[float, float, float]:
@@ -243,6 +247,12 @@ def mid_table(cube, mech) -> str:
     return "\n".join(lines)
 
 
+def coarser(sources, mech, wo) -> list:
+    """[(nx, runs at every placement)] of each grid the cubes ``sources`` hold at ``mech`` and ``wo``, coarse first."""
+    return sorted([(int(n), c.sel(mechanism=mech, wo=wo, nx=n)) for c in sources
+                   if mech in c.mechanism.values and wo in c.wo.values for n in c.nx.values], key=lambda g: g[0])
+
+
 def ref_table(ref, sources) -> str:
     """Wo 0.5-8: each coarser grid that a cube of ``sources`` holds (its own box, and its placements' range)
     against the one finer run of ``ref`` at the same mechanism and Wo."""
@@ -256,9 +266,7 @@ def ref_table(ref, sources) -> str:
                     lines.append(f"| {mech} | {float(wo):g} | {r.status.values} | – | – | – | – | – | – |")
                 continue
             u_ref, head = float(r.u_mean), ", ".join(value(v) for v in pulses(r))
-            for n, x in sorted([(int(n), c.sel(mechanism=mech, wo=wo, nx=n)) for c in sources
-                                if mech in c.mechanism.values and wo in c.wo.values for n in c.nx.values],
-                               key=lambda grid: grid[0]):
+            for n, x in coarser(sources, mech, wo):
                 u = [flow(y, False) for y in ok_placements(x)]
                 own = x.sel(shift_y=0.0)
                 lines.append(f"| {mech} | {float(wo):g} | {head} | {value(u_ref) if head else ''} | {n} x {int(own.ny)} | "
@@ -283,26 +291,28 @@ def order_of(u, h) -> tuple[float, float]:
     return p, u[2] - d1 * h[2] ** p / (h[1] ** p - h[2] ** p)
 
 
-def ladder_table(finest, ref, sources) -> str:
-    """Neuromechanical pumping at the Wo of ``finest`` (one 512 x 320 run): every grid's own box, coarse to fine,
-    against 384 x 240 (``ref``) and against the finest run."""
-    wo, mech = float(finest.wo.values[0]), "neuromechanical"
-    top = finest.sel(mechanism=mech, wo=wo).squeeze()
-    runs = sorted([(int(n), c.sel(mechanism=mech, wo=wo, nx=n, shift_y=0.0)) for c in sources
-                   if mech in c.mechanism.values and wo in c.wo.values for n in c.nx.values], key=lambda g: g[0])
+def ladder_table(top, ref, sources) -> str:
+    """One 512 x 320 run ``top`` above every grid's own box at its mechanism and Wo, coarse to fine, against
+    384 x 240 (``ref``) and against ``top``."""
+    mech, wo = str(top.mechanism.values), float(top.wo)
+    neuro = mech == "neuromechanical"
+    runs = [(n, x.sel(shift_y=0.0)) for n, x in coarser(sources, mech, wo)]
     runs += [(384, ref.sel(mechanism=mech, wo=wo).squeeze()), (int(top.nx), top)]
     u384, u512 = float(runs[-2][1].u_mean), float(top.u_mean)
-    lines = [f"| grid | dt (s) | per-period u/U | peak contraction per pulse | u_mean | against 384 x 240 | "
-             f"against 512 x 320 | wall (s) |", "|---|---|---|---|---|---|---|---|"]
+    lines = ["| grid | dt (s) | per-period u/U | " + ("peak contraction per pulse | " if neuro else "") +
+             "u_mean | against 384 x 240 | against 512 x 320 | wall (s) |", "|---|---|---|---|---|---|---|" +
+             ("---|" if neuro else "")]
     for n, x in runs:
-        c = x.contraction_pulse.values[np.isfinite(x.contraction_pulse.values)]
+        c = x.contraction_pulse.values[np.isfinite(x.contraction_pulse.values)] if neuro else []
         lines.append(f"| {n} x {int(x.ny)} | {float(x.dt):.3g} | {', '.join(f'{v:.3f}' for v in pulses(x))} | "
-                     f"{', '.join(f'{v:.2f}' for v in c)} | {float(x.u_mean):.3f} | "
+                     + (f"{', '.join(f'{v:.2f}' for v in c)} | " if neuro else "") + f"{float(x.u_mean):.3f} | "
                      f"{against(float(x.u_mean), u384)} | {against(float(x.u_mean), u512)} | {float(x.wall_time):.0f} |")
     three = [x for n, x in runs if n in (256, 384, 512)]
     p, u_inf = order_of([float(x.u_mean) for x in three], [1 / int(x.nx) for x in three])
-    fit = (f"256 x 160, 384 x 240 and 512 x 320 approach monotonically with an observed order {p:.2f}; "
-           f"extrapolated u_mean {u_inf:.3f} U, which puts 384 x 240 at {against(u384, u_inf)} and 128 x 80 at "
+    fit = (f"256 x 160, 384 x 240 and 512 x 320 approach monotonically with an observed order {p:.2f}"
+           + (" (outside 1-2, the method's orders at and away from the walls: placement moves the ladder as much "
+              "as the grid does, so the extrapolation is a guide only)" if not 1 <= p <= 2 else "")
+           + f"; extrapolated u_mean {u_inf:.3f} U, which puts 384 x 240 at {against(u384, u_inf)} and 128 x 80 at "
            f"{against(float(runs[0][1].u_mean), u_inf)}." if np.isfinite(p) else
            "256 x 160, 384 x 240 and 512 x 320 do not approach monotonically: no order or extrapolation is fitted.")
     return "\n".join(lines) + "\n\n" + fit
@@ -350,11 +360,13 @@ def main():
         if part == "mid-192":      # its runs are rows of mid-ref's table
             continue
         if part == "mid-512":
-            sources = [io.read(OUT / f"{SWEEPS[p]['name']}.nc") for p in ("mid-others", "mid-192")]
-            page += [f"## Neuromechanical pumping, Wo = {float(cube.wo.values[0]):g}: is 384 x 240 converged?", "",
-                     "One 512 x 320 run (sweep `placement-mid-512`, 4 periods, the presets' box) above every grid's "
-                     "own box (shift_y 0).", "",
-                     ladder_table(cube, io.read(OUT / f"{SWEEPS['mid-ref']['name']}.nc"), sources), ""]
+            sources = [io.read(OUT / f"{SWEEPS[p]['name']}.nc") for p in ("mid", "mid-others", "mid-192")]
+            ref = io.read(OUT / f"{SWEEPS['mid-ref']['name']}.nc")
+            for top in (cube.sel(mechanism=m, wo=w).squeeze() for m in cube.mechanism.values for w in cube.wo.values):
+                if str(top.status.values) != "excluded":
+                    page += [f"## {str(top.mechanism.values).capitalize()}, Wo = {float(top.wo):g}: is 384 x 240 "
+                             "converged?", "", "One 512 x 320 run (sweep `placement-mid-512`, 4 periods, the presets' "
+                             "box) above every grid's own box (shift_y 0).", "", ladder_table(top, ref, sources), ""]
             continue
         if part in ("mid", "mid-others"):
             for mech in cube.mechanism.values:

@@ -20,7 +20,9 @@
 #   the highest at every Wo (+5.3 % at Wo 1, +6.5 ... +8.7 % at Wo 0.5-8);
 #   neuromechanical by 3.6 % (docs/placement.md). Of the grids measured only
 #   256 x 160 holds peristalsis within 5 % of 384 x 240 at Wo 0.5-8 in this
-#   box (+0.8 ... +1.9 %; its runs take about 5x as long).
+#   box (+0.8 ... +1.9 %; its runs take about 5x as long). 512 x 320 confirms
+#   384 x 240 at Wo = 2 (-0.2 %) but not at Wo = 8 (-9.7 %: this box +20 %
+#   against it, the ladder without direction there, as at Wo = 16).
 #   160 x 100 holds peristalsis at Wo <= 1 within 5 % at every placement but
 #   spans -14 ... +1 % at Wo 2-8 against 384 x 240 (-9 to -12 % in this box), so it was not
 #   adopted (its `make sweep-wo`: 18 min 19 s);
@@ -47,7 +49,8 @@
 #   -9.5, +7.1, +3.0, -0.8 % against 384 x 240 (-9.8, +2.9, -3.1, +17.5 %
 #   moved half a cell), the beats scattering by up to +-30 % about a 4-period
 #   mean; 256 x 160 is +5.7, +9.5 and +6.1 % at Wo 2-8, so no grid up to it
-#   holds 5 % there (docs/placement.md).
+#   holds 5 % there (docs/placement.md); at Wo = 2 512 x 320 is 1.2 % below
+#   384 x 240, so this grid's +7.1 % is +8.4 % against it.
 # Time-step error at 128^2: < 0.03 %.
 # Run length (docs/settling.md, docs/coupling.md): peristalsis settles within
 # 0.1 U in 1-2 periods at every Wo. Under the divergence-free coupling the
