@@ -115,6 +115,14 @@ SWEEPS["mid-512"] = {**_sweep("placement-mid-512", ("neuromechanical", "peristal
                      "grid": {"fluid.wo": [2.0, 8.0]}, "exclude": [{"mechanism": "neuromechanical", "fluid.wo": 8.0}]}
 
 
+MID_SOURCES = ("mid", "mid-others", "mid-192")   # the coarser grids' runs at Wo 0.5-8
+
+
+def kept_cubes(parts) -> list:
+    """The gathered cubes of the sweeps of ``parts``."""
+    return [io.read(OUT / f"{SWEEPS[p]['name']}.nc") for p in parts]
+
+
 def walls_in_cells(scene) -> tuple[float, float, float]:
     """Where the heart's bottom wall, top wall and centreline (y = -R1, -R2, their mean) sit above
     their rows of nodes, in cells."""
@@ -299,9 +307,9 @@ def ladder_table(top, ref, sources) -> str:
     runs = [(n, x.sel(shift_y=0.0)) for n, x in coarser(sources, mech, wo)]
     runs += [(384, ref.sel(mechanism=mech, wo=wo).squeeze()), (int(top.nx), top)]
     u384, u512 = float(runs[-2][1].u_mean), float(top.u_mean)
-    lines = ["| grid | dt (s) | per-period u/U | " + ("peak contraction per pulse | " if neuro else "") +
-             "u_mean | against 384 x 240 | against 512 x 320 | wall (s) |", "|---|---|---|---|---|---|---|" +
-             ("---|" if neuro else "")]
+    head = "| grid | dt (s) | per-period u/U | " + ("peak contraction per pulse | " if neuro else "") + \
+           "u_mean | against 384 x 240 | against 512 x 320 | wall (s) |"
+    lines = [head, "|" + "---|" * (head.count("|") - 1)]
     for n, x in runs:
         c = x.contraction_pulse.values[np.isfinite(x.contraction_pulse.values)] if neuro else []
         lines.append(f"| {n} x {int(x.ny)} | {float(x.dt):.3g} | {', '.join(f'{v:.3f}' for v in pulses(x))} | "
@@ -351,7 +359,7 @@ def main():
             continue
         cube, settled = io.read(kept), part == "wo16"
         if part == "mid-ref":
-            sources = [io.read(OUT / f"{SWEEPS[p]['name']}.nc") for p in ("mid", "mid-others", "mid-192")]
+            sources = kept_cubes(MID_SOURCES)
             page += ["## Wo = 0.5, 2, 4 and 8 against 384 x 240", "",
                      "One run per mechanism and Wo on 384 x 240 (4 periods, the presets' box at shift_y 0), and the "
                      "runs of the sections above against it (4 placements for peristalsis, 2 for the "
@@ -360,8 +368,8 @@ def main():
         if part == "mid-192":      # its runs are rows of mid-ref's table
             continue
         if part == "mid-512":
-            sources = [io.read(OUT / f"{SWEEPS[p]['name']}.nc") for p in ("mid", "mid-others", "mid-192")]
-            ref = io.read(OUT / f"{SWEEPS['mid-ref']['name']}.nc")
+            sources = kept_cubes(MID_SOURCES)
+            ref, = kept_cubes(("mid-ref",))
             for top in (cube.sel(mechanism=m, wo=w).squeeze() for m in cube.mechanism.values for w in cube.wo.values):
                 if str(top.status.values) != "excluded":
                     page += [f"## {str(top.mechanism.values).capitalize()}, Wo = {float(top.wo):g}: is 384 x 240 "
