@@ -87,7 +87,8 @@ bench-kernel: $(STAMP)
 
 ## u_mean against where the loop sits in its cells (grid.shift_y), at the standard preset:
 ## peristalsis at Wo 0.3, 1 (also with a wider gap and the cosine kernel), 0.5, 2-8 and 16; neuromechanical at Wo 0.5-8;
-## impedance at Wo 0.5 and 2-8; Wo 0.5-8 against a 384 x 240 run -> docs/placement.md (resumable)
+## impedance at Wo 0.5 and 2-8; Wo 0.5-8 against a 384 x 240 run, Wo 2 and 8 against 512 x 320, Wo 8 at 384 x 240
+## and 512 x 320 over placements -> docs/placement.md (resumable)
 bench-placement: $(STAMP)
 	$(BIN)/python benchmarks/placement.py --jobs $(JOBS)
 

@@ -43,8 +43,14 @@ the `standard` preset with the grid changed:
   2 h 15 min and 1 h of one core each): is 384 x 240 converged where
   `standard`'s neuromechanical pumping misses 5 % by least, and where its
   peristalsis misses by most? Sweep `placement-mid-512`.
+- ``wo8``: peristalsis at Wo = 8 on 384 x 240 at shift_y 0.25, 0.5 and 0.75
+  and on 512 x 320 at 0.25 and 0.5 (their own boxes are ``mid-ref``'s and
+  ``mid-512``'s runs): is 512 x 320's 10 % drop below 384 x 240 where the
+  walls fall in their cells? Sweep `placement-wo8`.
+- ``wo8-dt``: 384 x 240 at Wo = 8 in its own box at 512 x 320's step
+  (0.49x its own): or is it the step? Sweep `placement-wo8-dt`.
 
-    .venv/bin/python benchmarks/placement.py [--parts wo1 wo03 neuromechanical wo16 gap cosine mid mid-others mid-192 mid-ref mid-512] [--jobs 2]
+    .venv/bin/python benchmarks/placement.py [--parts wo1 wo03 neuromechanical wo16 gap cosine mid mid-others mid-192 mid-ref mid-512 wo8 wo8-dt] [--jobs 2]
     .venv/bin/python benchmarks/placement.py --analyse-only
 
 Jobs under results/bench/<sweep>/ (resumable). Writes docs/placement.md
@@ -113,6 +119,14 @@ SWEEPS["mid-ref"] = {**_sweep("placement-mid-ref", ("peristalsis", "neuromechani
 # and its peristalsis by most (Wo 8)
 SWEEPS["mid-512"] = {**_sweep("placement-mid-512", ("neuromechanical", "peristalsis"), (512,), None, 4),
                      "grid": {"fluid.wo": [2.0, 8.0]}, "exclude": [{"mechanism": "neuromechanical", "fluid.wo": 8.0}]}
+# is 512 x 320's 10 % drop at Wo 8 where its walls fall in their cells? Both grids at more placements (their
+# own boxes are mid-ref's and mid-512's runs) ...
+SWEEPS["wo8"] = {**_sweep("placement-wo8", "peristalsis", (384, 512), 8.0, 4),
+                 "grid": {"grid.shift_y": list(SHIFTS[1:])}, "exclude": [{"grid.nx": 512, "grid.shift_y": 0.75}]}
+# ... or its smaller step? 384 x 240 in its own box at 512 x 320's dt (the passive beams set both: dt ~ h^2.5)
+WO8_DT = 8.55285665e-06
+SWEEPS["wo8-dt"] = {**_sweep("placement-wo8-dt", "peristalsis", (384,), 8.0, 4, {"time.dt": WO8_DT}),
+                    "grid": {"grid.shift_y": [0.0]}}
 
 
 MID_SOURCES = ("mid", "mid-others", "mid-192")   # the coarser grids' runs at Wo 0.5-8
@@ -181,25 +195,31 @@ def second_period_table(cube) -> str:
     return "\n".join(lines)
 
 
-def runs_table(cube, settled: bool, neuro: bool) -> str:
+def cube_runs(cube) -> list:
+    """[(nx, [(shift_y, run)])] of a one-mechanism cube, every placement (finished or not)."""
+    mech = str(cube.mechanism.values[0])
+    return [(int(n), [(float(s), cube.sel(nx=n, shift_y=s, mechanism=mech)) for s in cube.shift_y.values])
+            for n in cube.nx.values]
+
+
+def runs_table(runs, settled: bool = False, neuro: bool = False) -> str:
+    """One row per run of ``runs`` ([(nx, [(shift_y, run)])]): where its walls sit, its per-period flow."""
     from sweepib.scene import scene_from_yaml
     head = "| grid | shift_y | walls above their rows (bottom, top) | centreline above its row | per-period u/U | " + \
            ("peak contraction per pulse | " if neuro else "") + \
            (f"mean of periods {SETTLED_FROM}-8" if settled else "u_mean") + " | wall (s) |"
     lines = [head, "|" + "---|" * (head.count("|") - 1)]
-    mech = str(cube.mechanism.values[0])
-    for n in cube.nx.values:
-        for s in cube.shift_y.values:
-            x = cube.sel(nx=n, shift_y=s, mechanism=mech)
-            grid = f"{int(n)} x {int(x.ny)}"
+    for n, xs in runs:
+        for s, x in xs:
+            grid = f"{n} x {int(x.ny)}"
             if str(x.status.values) != "ok":
-                lines.append(f"| {grid} | {float(s):g} | – | – | {x.status.values} |" + (" – |" if neuro else "")
+                lines.append(f"| {grid} | {s:g} | – | – | {x.status.values} |" + (" – |" if neuro else "")
                              + " – | – |")
                 continue
             lo, hi, mid = walls_in_cells(scene_from_yaml(str(x.scene.values)))
             p = pulses(x)
             c = x.contraction_pulse.values[np.isfinite(x.contraction_pulse.values)] if neuro else []
-            lines.append(f"| {grid} | {float(s):g} | {lo:.2f}, {hi:.2f} | {mid:.2f} | {', '.join(f'{v:.3f}' for v in p)} | "
+            lines.append(f"| {grid} | {s:g} | {lo:.2f}, {hi:.2f} | {mid:.2f} | {', '.join(f'{v:.3f}' for v in p)} | "
                          + (f"{', '.join(f'{v:.2f}' for v in c)} | " if neuro else "")
                          + f"{flow(x, settled):.3f} | {float(x.wall_time):.0f} |")
     return "\n".join(lines)
@@ -326,6 +346,47 @@ def ladder_table(top, ref, sources) -> str:
     return "\n".join(lines) + "\n\n" + fit
 
 
+def placement_runs(cube, sources, own, mech, wo) -> list:
+    """[(nx, [(shift_y, run)])], coarse first: the placements of every grid that ``sources`` hold at ``mech``
+    and ``wo``, and of ``cube``'s grids joined to their own boxes (shift_y 0), the runs of ``own``."""
+    ok = lambda x: [(float(s), x.sel(shift_y=s)) for s in x.shift_y.values
+                    if str(x.sel(shift_y=s).status.values) == "ok"]
+    runs = [(n, ok(x)) for n, x in coarser(sources, mech, wo)]
+    for n in cube.nx.values:
+        boxes = [c.sel(mechanism=mech, wo=wo, nx=n).squeeze() for c in own if n in c.nx.values]
+        runs.append((int(n), [(0.0, b) for b in boxes if str(b.status.values) == "ok"]
+                     + ok(cube.sel(mechanism=mech, nx=n))))
+    return runs
+
+
+def cell_reynolds(x) -> tuple[float, float]:
+    """A run's peak centreline speed (u/U, over the run) and its cell Reynolds number u h / nu."""
+    from sweepib.scene import scene_from_yaml
+    sc = scene_from_yaml(str(x.scene.values))
+    u = float(np.nanmax(np.abs(x.u_centre.values)))
+    return u, u * sc.U * sc.grid.h * sc.fluid.rho / sc.mu
+
+
+def placement_ladder(runs) -> str:
+    """Each grid's placements against the finest grid's placement mean, with its own box and the peak
+    centreline speed there."""
+    u_top = float(np.mean([float(x.u_mean) for _, x in runs[-1][1]]))
+    n_top, y_top = runs[-1][0], int(runs[-1][1][0][1].ny)
+    lines = [f"| grid | placements | u_mean at shift_y 0, 0.25, 0.5, 0.75 | mean | (max - min) / mean | own box against "
+             f"{n_top} x {y_top}'s mean | mean against it | min, max against it | own box: peak centreline "
+             "speed (U), its cell Reynolds number |", "|---|---|---|---|---|---|---|---|---|"]
+    for n, xs in runs:
+        by = {s: x for s, x in xs}
+        u = np.array([float(x.u_mean) for x in by.values()])
+        own = f"{against(float(by[0.0].u_mean), u_top)} | " if 0.0 in by else "– | "
+        peak = "{:.1f}, {:.1f}".format(*cell_reynolds(by[0.0])) if 0.0 in by else "–"
+        lines.append(f"| {n} x {int(xs[0][1].ny)} | {len(u)} | "
+                     f"{', '.join(value(float(by[s].u_mean)) if s in by else '–' for s in SHIFTS)} | "
+                     f"{value(u.mean())} | {(u.max() - u.min()) / u.mean():.1%} | {own}{against(u.mean(), u_top)} | "
+                     f"{against(u.min(), u_top)}, {against(u.max(), u_top)} | {peak} |")
+    return "\n".join(lines)
+
+
 TITLES = {"wo1": "Peristalsis, Wo = 1, 2 periods", "wo03": "Peristalsis, Wo = 0.3, 2 periods",
           "neuromechanical": "Neuromechanical pumping, Wo = 1, 4 periods",
           "wo16": "Peristalsis, Wo = 16, 8 periods (settled)",
@@ -343,7 +404,7 @@ def main():
     refs = references()
     page = ["# Placement: where the loop sits in its cells", "",
             "Command: `.venv/bin/python benchmarks/placement.py` (sweeps `placement-wo1`, `placement-wo03`, "
-            "`placement-neuromechanical`, `placement-wo16`, `placement-gap`, `placement-cosine`, `placement-mid`, `placement-mid-others`, `placement-mid-192`, `placement-mid-ref` and `placement-mid-512`, jobs under `results/bench/<sweep>/`, cubes "
+            "`placement-neuromechanical`, `placement-wo16`, `placement-gap`, `placement-cosine`, `placement-mid`, `placement-mid-others`, `placement-mid-192`, `placement-mid-ref`, `placement-mid-512`, `placement-wo8` and `placement-wo8-dt`, jobs under `results/bench/<sweep>/`, cubes "
             "`results/bench/<sweep>.nc`). Every run is the `standard` preset (cropped box, the 3-point kernel "
             "for peristalsis, the divergence-free coupling and `k_muscle: auto` for neuromechanical pumping, "
             "dt auto) with the grid and `grid.shift_y` changed: the box moved down by that fraction of a cell, "
@@ -376,6 +437,27 @@ def main():
                              "converged?", "", "One 512 x 320 run (sweep `placement-mid-512`, 4 periods, the presets' "
                              "box) above every grid's own box (shift_y 0).", "", ladder_table(top, ref, sources), ""]
             continue
+        if part == "wo8-dt":       # a row of wo8's section
+            continue
+        if part == "wo8":
+            mech, wo = "peristalsis", 8.0
+            runs = placement_runs(cube, kept_cubes(MID_SOURCES), kept_cubes(("mid-ref", "mid-512")), mech, wo)
+            fine = [(n, xs) for n, xs in runs if n in cube.nx.values]
+            page += ["## Peristalsis, Wo = 8: the finest grids over placements", "",
+                     "384 x 240 at four placements and 512 x 320 at three (sweep `placement-wo8`; their own boxes are "
+                     "the runs of `placement-mid-ref` and `placement-mid-512`), 4 periods:", "",
+                     runs_table(fine), "", "Every grid's placements (the coarser ones from the sections above), "
+                     "against the finest grid's placement mean:", "", placement_ladder(runs), ""]
+            step = OUT / f"{SWEEPS['wo8-dt']['name']}.nc"
+            if (OUT / SWEEPS["wo8-dt"]["name"]).exists():
+                step = gather(SWEEPS["wo8-dt"], results=OUT)
+            if step.exists():
+                x, (_, base) = io.read(step).squeeze(), fine[0][1][0]
+                page += [f"384 x 240 in its own box at 512 x 320's step (sweep `placement-wo8-dt`: dt {float(x.dt):.3g} s, "
+                         f"{float(x.dt) / float(base.dt):.2f}x its own {float(base.dt):.3g} s): per-period u/U "
+                         f"{', '.join(f'{v:.3f}' for v in pulses(x))}, u_mean {float(x.u_mean):.3f}, "
+                         f"{float(x.u_mean) / float(base.u_mean) - 1:+.3%} against the same run at its own step.", ""]
+            continue
         if part in ("mid", "mid-others"):
             for mech in cube.mechanism.values:
                 page += [f"## {str(mech).capitalize()} {TITLES['mid']}", "", mid_table(cube, mech), ""]
@@ -387,7 +469,7 @@ def main():
             continue
         if part == "gap":      # no 600^2 run has this gap: the finest grid's placements are the yardstick
             refs[part] = (yardstick(cube.isel(mechanism=0)), "256 x 160's placement mean")
-        page += [f"## {TITLES[part]}", "", runs_table(cube, settled, part == "neuromechanical"), "",
+        page += [f"## {TITLES[part]}", "", runs_table(cube_runs(cube), settled, part == "neuromechanical"), "",
                  f"Across the placements, against {refs[part][1]}: {fmt(refs[part][0], '{:.3f}')} U.", "",
                  spread_table(cube, settled, refs[part]), ""]
         if part == "neuromechanical" and REFERENCE_600.exists():
