@@ -49,8 +49,13 @@ the `standard` preset with the grid changed:
   walls fall in their cells? Sweep `placement-wo8`.
 - ``wo8-dt``: 384 x 240 at Wo = 8 in its own box at 512 x 320's step
   (0.49x its own): or is it the step? Sweep `placement-wo8-dt`.
+- ``wo4-512``: peristalsis at Wo = 4 on 512 x 320 in its own box (about
+  1 h of one core): between Wo = 2, where 384 x 240 holds, and Wo = 8,
+  where the ladder still falls. Sweep `placement-wo4-512`.
+- ``wo4``: the same Wo on 384 x 240 at shift_y 0.25, 0.5 and 0.75: its
+  placement band there. Sweep `placement-wo4`.
 
-    .venv/bin/python benchmarks/placement.py [--parts wo1 wo03 neuromechanical wo16 gap cosine mid mid-others mid-192 mid-ref mid-512 wo8 wo8-dt] [--jobs 2]
+    .venv/bin/python benchmarks/placement.py [--parts wo1 wo03 neuromechanical wo16 gap cosine mid mid-others mid-192 mid-ref mid-512 wo8 wo8-dt wo4-512 wo4] [--jobs 2]
     .venv/bin/python benchmarks/placement.py --analyse-only
 
 Jobs under results/bench/<sweep>/ (resumable). Writes docs/placement.md
@@ -127,6 +132,13 @@ SWEEPS["wo8"] = {**_sweep("placement-wo8", "peristalsis", (384, 512), 8.0, 4),
 WO8_DT = 8.55285665e-06
 SWEEPS["wo8-dt"] = {**_sweep("placement-wo8-dt", "peristalsis", (384,), 8.0, 4, {"time.dt": WO8_DT}),
                     "grid": {"grid.shift_y": [0.0]}}
+# where does the ladder stop converging between Wo 2 (+0.2 % from 384 x 240 to 512 x 320) and Wo 8 (-8.3 %)?
+SWEEPS["wo4-512"] = {**_sweep("placement-wo4-512", "peristalsis", (512,), None, 4),
+                     "grid": {"fluid.wo": [4.0], "grid.shift_y": [0.0]}}
+# and how wide is 384 x 240's placement band there?
+SWEEPS["wo4"] = {**_sweep("placement-wo4", "peristalsis", (384,), 4.0, 4), "grid": {"grid.shift_y": list(SHIFTS[1:])}}
+# the finest grids over placements: {part: (Wo, the parts whose runs are their own boxes)}
+PLACED = {"wo8": (8.0, ("mid-ref", "mid-512")), "wo4": (4.0, ("mid-ref", "wo4-512"))}
 
 
 MID_SOURCES = ("mid", "mid-others", "mid-192")   # the coarser grids' runs at Wo 0.5-8
@@ -342,20 +354,23 @@ def ladder_table(top, ref, sources) -> str:
               "as the grid does, so the extrapolation is a guide only)" if not 1 <= p <= 2 else "")
            + f"; extrapolated u_mean {u_inf:.3f} U, which puts 384 x 240 at {against(u384, u_inf)} and 128 x 80 at "
            f"{against(float(runs[0][1].u_mean), u_inf)}." if np.isfinite(p) else
-           "256 x 160, 384 x 240 and 512 x 320 do not approach monotonically: no order or extrapolation is fitted.")
+           "256 x 160, 384 x 240 and 512 x 320 fit no converging order (their differences change sign or do not "
+           "shrink): no extrapolation is fitted.")
     return "\n".join(lines) + "\n\n" + fit
 
 
 def placement_runs(cube, sources, own, mech, wo) -> list:
     """[(nx, [(shift_y, run)])], coarse first: the placements of every grid that ``sources`` hold at ``mech``
-    and ``wo``, and of ``cube``'s grids joined to their own boxes (shift_y 0), the runs of ``own``."""
-    ok = lambda x: [(float(s), x.sel(shift_y=s)) for s in x.shift_y.values
-                    if str(x.sel(shift_y=s).status.values) == "ok"]
+    and ``wo``, then of the grids of ``cube`` (placements) and ``own`` (their own boxes, shift_y 0) joined."""
+    ok = lambda x: [(float(y.shift_y), y) for y in ok_placements(x)]
     runs = [(n, ok(x)) for n, x in coarser(sources, mech, wo)]
-    for n in cube.nx.values:
-        boxes = [c.sel(mechanism=mech, wo=wo, nx=n).squeeze() for c in own if n in c.nx.values]
-        runs.append((int(n), [(0.0, b) for b in boxes if str(b.status.values) == "ok"]
-                     + ok(cube.sel(mechanism=mech, nx=n))))
+    own = [c.sel(mechanism=mech, wo=wo) for c in own if wo in c.wo.values]
+    for n in sorted({int(n) for c in [cube, *own] for n in c.nx.values}):
+        boxes = [c.sel(nx=n).squeeze() for c in own if n in c.nx.values]
+        xs = [(0.0, b) for b in boxes if str(b.status.values) == "ok"] + \
+            (ok(cube.sel(mechanism=mech, nx=n)) if n in cube.nx.values else [])
+        if xs:
+            runs.append((n, xs))
     return runs
 
 
@@ -404,7 +419,7 @@ def main():
     refs = references()
     page = ["# Placement: where the loop sits in its cells", "",
             "Command: `.venv/bin/python benchmarks/placement.py` (sweeps `placement-wo1`, `placement-wo03`, "
-            "`placement-neuromechanical`, `placement-wo16`, `placement-gap`, `placement-cosine`, `placement-mid`, `placement-mid-others`, `placement-mid-192`, `placement-mid-ref`, `placement-mid-512`, `placement-wo8` and `placement-wo8-dt`, jobs under `results/bench/<sweep>/`, cubes "
+            "`placement-neuromechanical`, `placement-wo16`, `placement-gap`, `placement-cosine`, `placement-mid`, `placement-mid-others`, `placement-mid-192`, `placement-mid-ref`, `placement-mid-512`, `placement-wo8`, `placement-wo8-dt`, `placement-wo4-512` and `placement-wo4`, jobs under `results/bench/<sweep>/`, cubes "
             "`results/bench/<sweep>.nc`). Every run is the `standard` preset (cropped box, the 3-point kernel "
             "for peristalsis, the divergence-free coupling and `k_muscle: auto` for neuromechanical pumping, "
             "dt auto) with the grid and `grid.shift_y` changed: the box moved down by that fraction of a cell, "
@@ -428,35 +443,33 @@ def main():
             continue
         if part == "mid-192":      # its runs are rows of mid-ref's table
             continue
-        if part == "mid-512":
+        if part in ("mid-512", "wo4-512"):
             sources = kept_cubes(MID_SOURCES)
             ref, = kept_cubes(("mid-ref",))
             for top in (cube.sel(mechanism=m, wo=w).squeeze() for m in cube.mechanism.values for w in cube.wo.values):
-                if str(top.status.values) != "excluded":
+                if str(top.status.values) == "ok":      # (excluded, or still running)
                     page += [f"## {str(top.mechanism.values).capitalize()}, Wo = {float(top.wo):g}: is 384 x 240 "
-                             "converged?", "", "One 512 x 320 run (sweep `placement-mid-512`, 4 periods, the presets' "
+                             "converged?", "", f"One 512 x 320 run (sweep `{spec['name']}`, 4 periods, the presets' "
                              "box) above every grid's own box (shift_y 0).", "", ladder_table(top, ref, sources), ""]
             continue
-        if part == "wo8-dt":       # a row of wo8's section
+        if part == "wo8-dt":       # a line under wo8's section
+            x = cube.squeeze()
+            base = kept_cubes(("mid-ref",))[0].sel(mechanism="peristalsis", wo=8.0, nx=int(x.nx)).squeeze()
+            page += [f"384 x 240 in its own box at 512 x 320's step (sweep `{spec['name']}`: dt {float(x.dt):.3g} s, "
+                     f"{float(x.dt) / float(base.dt):.2f}x its own {float(base.dt):.3g} s): per-period u/U "
+                     f"{', '.join(f'{v:.3f}' for v in pulses(x))}, u_mean {float(x.u_mean):.3f}, "
+                     f"{float(x.u_mean) / float(base.u_mean) - 1:+.3%} against the same run at its own step.", ""]
             continue
-        if part == "wo8":
-            mech, wo = "peristalsis", 8.0
-            runs = placement_runs(cube, kept_cubes(MID_SOURCES), kept_cubes(("mid-ref", "mid-512")), mech, wo)
-            fine = [(n, xs) for n, xs in runs if n in cube.nx.values]
-            page += ["## Peristalsis, Wo = 8: the finest grids over placements", "",
-                     "384 x 240 at four placements and 512 x 320 at three (sweep `placement-wo8`; their own boxes are "
-                     "the runs of `placement-mid-ref` and `placement-mid-512`), 4 periods:", "",
+        if part in PLACED:
+            (wo, own), mech = PLACED[part], "peristalsis"
+            runs = placement_runs(cube, kept_cubes(MID_SOURCES), kept_cubes(own), mech, wo)
+            fine = [(n, xs) for n, xs in runs if n >= 384]
+            page += [f"## Peristalsis, Wo = {wo:g}: the finest grids over placements", "",
+                     " and ".join(f"{n} x {int(xs[0][1].ny)} at {len(xs)} placement{'s' * (len(xs) > 1)}" for n, xs in fine)
+                     + f" (sweep `{spec['name']}`; their own boxes are the runs of "
+                     + " and ".join(f"`{SWEEPS[p]['name']}`" for p in own) + "), 4 periods:", "",
                      runs_table(fine), "", "Every grid's placements (the coarser ones from the sections above), "
                      "against the finest grid's placement mean:", "", placement_ladder(runs), ""]
-            step = OUT / f"{SWEEPS['wo8-dt']['name']}.nc"
-            if (OUT / SWEEPS["wo8-dt"]["name"]).exists():
-                step = gather(SWEEPS["wo8-dt"], results=OUT)
-            if step.exists():
-                x, (_, base) = io.read(step).squeeze(), fine[0][1][0]
-                page += [f"384 x 240 in its own box at 512 x 320's step (sweep `placement-wo8-dt`: dt {float(x.dt):.3g} s, "
-                         f"{float(x.dt) / float(base.dt):.2f}x its own {float(base.dt):.3g} s): per-period u/U "
-                         f"{', '.join(f'{v:.3f}' for v in pulses(x))}, u_mean {float(x.u_mean):.3f}, "
-                         f"{float(x.u_mean) / float(base.u_mean) - 1:+.3%} against the same run at its own step.", ""]
             continue
         if part in ("mid", "mid-others"):
             for mech in cube.mechanism.values:

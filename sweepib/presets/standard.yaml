@@ -23,7 +23,8 @@
 #   box (+0.8 ... +1.9 %; its runs take about 5x as long). 512 x 320 confirms
 #   384 x 240 at Wo = 2 (-0.2 %) but not at Wo = 8, where the placement means
 #   fall 3.65, 3.42, 3.13 U from 256 x 160 to 512 x 320 and are still falling
-#   (this box +23 % against 512 x 320's mean; no grid converged, as at Wo = 16).
+#   (this box +23 % against 512 x 320's mean; no grid converged, as at Wo = 16);
+#   at Wo = 4 512 x 320 is 4.4 % below 384 x 240 (this box +12.7 % against it).
 #   160 x 100 holds peristalsis at Wo <= 1 within 5 % at every placement but
 #   spans -14 ... +1 % at Wo 2-8 against 384 x 240 (-9 to -12 % in this box), so it was not
 #   adopted (its `make sweep-wo`: 18 min 19 s);
