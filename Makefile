@@ -11,7 +11,7 @@ JOBS   ?= 2
 BACKEND ?= loky
 SCHEDULER ?=
 
-.PHONY: all run test sweep-wo sweep-freq report bench bench-stability bench-step bench-accuracy bench-settling bench-coupling bench-contraction bench-wall-offset bench-kernel bench-placement calibrate clean-venv
+.PHONY: all run test sweep-wo sweep-freq report bench bench-stability bench-step bench-accuracy bench-settling bench-coupling bench-contraction bench-wall-offset bench-kernel bench-placement bench-wo8-ladder calibrate clean-venv
 
 all: run
 
@@ -43,7 +43,7 @@ report: $(STAMP)
 	$(BIN)/sweepib report --preset $(PRESET) --jobs $(JOBS) --backend $(BACKEND) $(if $(SCHEDULER),--scheduler $(SCHEDULER))
 
 ## benchmarks (tables in docs/, data in results/bench/)
-bench: bench-stability bench-step bench-accuracy bench-settling bench-coupling bench-contraction bench-wall-offset bench-kernel bench-placement
+bench: bench-stability bench-step bench-accuracy bench-settling bench-coupling bench-contraction bench-wall-offset bench-kernel bench-placement bench-wo8-ladder
 
 ## largest stable dt map, fitted law, dt: auto and divergence checks -> docs/stability.md,
 ## long runs where beams set the step -> docs/stability_long.md, and the map again with the
@@ -91,6 +91,12 @@ bench-kernel: $(STAMP)
 ## and 512 x 320 over placements -> docs/placement.md (resumable)
 bench-placement: $(STAMP)
 	$(BIN)/python benchmarks/placement.py --jobs $(JOBS)
+
+## peristalsis at Wo = 8, 128 x 80 to 512 x 320, without advection, with third-order upwind advection (the two
+## coarse grids), with a 0.5 d gap, on 448 x 280, at half 512 x 320's step and without the walls' beams, against
+## the default ladder -> docs/wo8_ladder.md (resumable; about 4 h 30 min of one core)
+bench-wo8-ladder: $(STAMP)
+	$(BIN)/python benchmarks/wo8_ladder.py --jobs $(JOBS)
 
 ## neuromechanical muscle calibration at Wo = 1, 1 Hz -> docs/calibration.md
 calibrate: $(STAMP)

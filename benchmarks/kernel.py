@@ -33,7 +33,6 @@ kernel-settled.nc, kernel-impedance.nc and kernel-stability.nc.
 """
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
@@ -46,8 +45,8 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from sweepib import io  # noqa: E402
 from sweepib.stability import KERNEL_WEIGHT  # noqa: E402
-from sweepib.sweep import gather, rehash, run_sweep  # noqa: E402
-from pages import CROPPED_LY, fmt, write_page  # noqa: E402
+from sweepib.sweep import rehash, run_sweep  # noqa: E402
+from pages import CROPPED_LY, fmt, kept_cube, parts_parser, write_page  # noqa: E402
 
 OUT = ROOT / "results" / "bench"
 MARKER = "<!-- kernel-tables:end -->"
@@ -197,21 +196,14 @@ def stability_table(ds) -> str:
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--parts", nargs="+", default=["ladder", "impedance", "settled", "stability"],
-                    choices=["ladder", "impedance", "settled", "stability"])
-    ap.add_argument("--jobs", type=int, default=2)
-    ap.add_argument("--analyse-only", action="store_true")
-    args = ap.parse_args()
+    args = parts_parser(__doc__, ["ladder", "impedance", "settled", "stability"]).parse_args()
     specs = {"ladder": ladder_sweep(), "impedance": impedance_sweep(), "settled": settled_sweep()}
     cubes = {}
     for part, spec in specs.items():
         rehash(spec, results=OUT)   # job files whose digest still counted solver.delta_kernel at its default
         if not args.analyse_only and part in args.parts:
             run_sweep(spec, results=OUT, n_jobs=args.jobs)
-        kept = OUT / f"{spec['name']}.nc"
-        if (OUT / spec["name"]).exists():      # the jobs folder: gather (a clone has the cube alone)
-            kept = gather(spec, results=OUT)
+        kept = kept_cube(spec, OUT)
         cubes[part] = io.read(kept) if kept.exists() else None
     nc_stab = OUT / "kernel-stability.nc"
     if not args.analyse_only and "stability" in args.parts:

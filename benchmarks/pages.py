@@ -1,4 +1,5 @@
 """The benchmarks' pages: generated tables above an end marker, hand-written findings below it."""
+import argparse
 import math
 from pathlib import Path
 
@@ -16,3 +17,19 @@ def write_page(page: Path, tables: str, marker: str) -> None:
 def fmt(x, f="{:.3g}") -> str:
     """A table cell: ``x`` formatted, or "–" where there is no number (None, NaN)."""
     return "–" if x is None or (isinstance(x, float) and not math.isfinite(x)) else f.format(x)
+
+
+def parts_parser(doc: str, parts) -> argparse.ArgumentParser:
+    """A sweep benchmark's command line: ``--parts`` (of ``parts``, all by default), ``--jobs``, ``--analyse-only``."""
+    ap = argparse.ArgumentParser(description=doc.splitlines()[0])
+    ap.add_argument("--parts", nargs="+", default=list(parts), choices=list(parts))
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--analyse-only", action="store_true")
+    return ap
+
+
+def kept_cube(spec: dict, results: Path) -> Path:
+    """A sweep's cube: gathered afresh from its jobs folder where there is one (a clone has the cube alone)."""
+    from sweepib.sweep import gather
+    return gather(spec, results=results) if (Path(results) / spec["name"]).exists() else \
+        Path(results) / f"{spec['name']}.nc"

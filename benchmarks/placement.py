@@ -63,7 +63,6 @@ Jobs under results/bench/<sweep>/ (resumable). Writes docs/placement.md
 """
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
@@ -74,8 +73,8 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from sweepib import io  # noqa: E402
-from sweepib.sweep import gather, run_sweep  # noqa: E402
-from pages import fmt, write_page  # noqa: E402
+from sweepib.sweep import run_sweep  # noqa: E402
+from pages import fmt, kept_cube, parts_parser, write_page  # noqa: E402
 from contraction import REFERENCE as REFERENCE_600  # noqa: E402  (neuromechanical 600^2, 2 periods, full box)
 from kernel import REFERENCES, SETTLED_FROM  # noqa: E402  (Wo 16: the mean of periods 3-8, as kernel.md's)
 
@@ -128,7 +127,7 @@ SWEEPS["mid-512"] = {**_sweep("placement-mid-512", ("neuromechanical", "peristal
 # own boxes are mid-ref's and mid-512's runs) ...
 SWEEPS["wo8"] = {**_sweep("placement-wo8", "peristalsis", (384, 512), 8.0, 4),
                  "grid": {"grid.shift_y": list(SHIFTS[1:])}, "exclude": [{"grid.nx": 512, "grid.shift_y": 0.75}]}
-# ... or its smaller step? 384 x 240 in its own box at 512 x 320's dt (the passive beams set both: dt ~ h^2.5)
+# ... or its smaller step? 384 x 240 in its own box at 512 x 320's dt (the walls' beams set both: dt ~ h^2.5)
 WO8_DT = 8.55285665e-06
 SWEEPS["wo8-dt"] = {**_sweep("placement-wo8-dt", "peristalsis", (384,), 8.0, 4, {"time.dt": WO8_DT}),
                     "grid": {"grid.shift_y": [0.0]}}
@@ -411,11 +410,7 @@ TITLES = {"wo1": "Peristalsis, Wo = 1, 2 periods", "wo03": "Peristalsis, Wo = 0.
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--parts", nargs="+", default=list(SWEEPS), choices=list(SWEEPS))
-    ap.add_argument("--jobs", type=int, default=2)
-    ap.add_argument("--analyse-only", action="store_true")
-    args = ap.parse_args()
+    args = parts_parser(__doc__, SWEEPS).parse_args()
     refs = references()
     page = ["# Placement: where the loop sits in its cells", "",
             "Command: `.venv/bin/python benchmarks/placement.py` (sweeps `placement-wo1`, `placement-wo03`, "
@@ -428,9 +423,7 @@ def main():
     for part, spec in SWEEPS.items():
         if not args.analyse_only and part in args.parts:
             run_sweep(spec, results=OUT, n_jobs=args.jobs)
-        kept = OUT / f"{spec['name']}.nc"
-        if (OUT / spec["name"]).exists():      # the jobs folder: gather (a clone has the cube alone)
-            kept = gather(spec, results=OUT)
+        kept = kept_cube(spec, OUT)
         if not kept.exists():
             continue
         cube, settled = io.read(kept), part == "wo16"

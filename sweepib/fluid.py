@@ -64,6 +64,9 @@ class FluidSolver:
     mu : float, Pa s
     advection : bool
         Include the nonlinear term.
+    advection_form : str
+        ``skew`` (the skew-symmetric central difference) or ``upwind3``
+        (third-order upwind, kept to measure the first's grid error).
     threads : int
         FFTW threads; above 1 the advection and Fourier-update kernels run
         row-parallel on as many numba threads.
@@ -98,7 +101,8 @@ class FluidSolver:
     """
 
     def __init__(self, grid: Grid, rho: float, mu: float, advection: bool = True,
-                 threads: int = 1, planner: str = "FFTW_MEASURE", coupling: str = "delta"):
+                 threads: int = 1, planner: str = "FFTW_MEASURE", coupling: str = "delta",
+                 advection_form: str = "skew"):
         self.grid, self.rho, self.mu, self.advection = grid, rho, mu, advection
         ny, nx = grid.shape
         nk = grid.spectral_shape[1]
@@ -143,6 +147,10 @@ class FluidSolver:
         else:
             self._solve, self._stage_rhs = kf.spectral_solve, kf.stage_rhs
             self._potential = kf.potential_solve
+        if advection_form not in ("skew", "upwind3"):
+            raise ValueError(f"advection_form {advection_form!r}: 'skew' or 'upwind3'")
+        if advection and advection_form == "upwind3":
+            self._stage_rhs = kf.stage_rhs_upwind3_parallel if threads > 1 else kf.stage_rhs_upwind3
         self.gx, self.gy, self.lamx, self.lamy = grid.symbols()
         self._factors = {}   # (gamma, delta) -> the solve's per-mode tables
         self.fft_count = [0, 0]  # forward, inverse (for the benchmarks)

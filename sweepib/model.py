@@ -34,7 +34,7 @@ class Model:
         self.structure = st = racetrack(sp, self.grid.h, pericardium=scene.pericardium)
         self.fluid = FluidSolver(self.grid, scene.fluid.rho, scene.mu, scene.fluid.advection,
                                  threads=scene.solver.fft_threads, planner=scene.solver.fft_planner,
-                                 coupling=scene.solver.coupling)
+                                 coupling=scene.solver.coupling, advection_form=scene.fluid.advection_form)
         self.forces = [TargetForce(st.rigid, st.X0[st.rigid], st.rigid_k)]
         if sp.k_spring > 0:
             self.forces.append(SpringForce(st.springs, st.spring_rest, sp.k_spring, st.ds))

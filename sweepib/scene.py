@@ -67,12 +67,15 @@ class FluidSpec:
     mu: float | None = _f(None, 0, INF, lo_open=True, doc="dynamic viscosity, Pa s")
     wo: float | None = _f(1.0, 0, 100, lo_open=True, doc="Womersley number")
     advection: bool = field(default=True, metadata=dict(doc="include u.grad u"))
+    advection_form: str = _c("skew", ("skew", "upwind3"),
+                             doc="u.grad u as the skew-symmetric central difference, or third-order upwind "
+                                 "(a second form to measure the first's grid error against, docs/wo8_ladder.md)")
 
 
 # Scene keys added after results were kept, with the default that leaves a
 # scene's digest as it was before the key existed.
 _LATER_KEYS = {("structure", "wall_offset"): 0.0, ("solver", "delta_kernel"): "cosine",
-               ("grid", "shift_y"): 0.0}
+               ("grid", "shift_y"): 0.0, ("fluid", "advection_form"): "skew"}
 
 
 @dataclass(frozen=True)

@@ -9,8 +9,9 @@ from sweepib.kernels import fluid as kf
 L = 2 * np.pi
 
 
-def _solver(n, mu, advection=True):
-    return FluidSolver(Grid(n, n, L, L), rho=1.0, mu=mu, advection=advection, planner="FFTW_ESTIMATE")
+def _solver(n, mu, advection=True, form="skew"):
+    return FluidSolver(Grid(n, n, L, L), rho=1.0, mu=mu, advection=advection, planner="FFTW_ESTIMATE",
+                       advection_form=form)
 
 
 def _taylor_green(grid, amp=1.0):
@@ -107,6 +108,10 @@ def test_kernels_match_reference(shape):
             assert np.allclose(out, ref, rtol=1e-12, atol=1e-12), (adv, alpha, beta)
     kf.stage_rhs(u, u, 2.0, 0.3, False, 0.0, 0.0, out)
     assert not out.any()
+    for alpha, beta in ((0.0, 0.0), (3.0, 0.2)):
+        kf.stage_rhs_upwind3(ua, u, 2.0, 0.3, True, alpha, beta, out)
+        ref = kf.stage_rhs_upwind3_reference(ua, u, 2.0, 0.3, alpha, beta)
+        assert np.allclose(out, ref, rtol=1e-12, atol=1e-12), (alpha, beta)
     w = np.empty((ny, nx))
     kf.vorticity(u, 0.3, w)
     assert np.allclose(w, kf.vorticity_reference(u, 0.3), rtol=1e-12, atol=1e-12)
@@ -169,6 +174,9 @@ def test_row_parallel_kernels_match_the_serial_ones_exactly():
     kf.stage_rhs(u[::-1].copy(), u, 2.0, 0.3, True, 3.0, 0.2, a)
     kf.stage_rhs_parallel(u[::-1].copy(), u, 2.0, 0.3, True, 3.0, 0.2, b)
     assert np.array_equal(a, b)
+    kf.stage_rhs_upwind3(u[::-1].copy(), u, 2.0, 0.3, True, 3.0, 0.2, a)
+    kf.stage_rhs_upwind3_parallel(u[::-1].copy(), u, 2.0, 0.3, True, 3.0, 0.2, b)
+    assert np.array_equal(a, b)
     gx, gy, lx, ly = Grid(nx, ny, nx * 0.3, ny * 0.3).symbols()
     nk = nx // 2 + 1
     r = rng.normal(size=(2, ny, nk)) + 1j * rng.normal(size=(2, ny, nk))
@@ -178,3 +186,52 @@ def test_row_parallel_kernels_match_the_serial_ones_exactly():
         kernel(o.view(np.float64), gx, gy, *kf.solve_factors(gx, gy, lx, ly, 3.0, 0.2, 0.5))
         outs.append(o)
     assert np.array_equal(outs[0], outs[1])
+
+
+@pytest.mark.parametrize("form", ["skew", "upwind3"])
+def test_shear_wave_in_a_uniform_stream_has_the_forms_speed_and_damping(form):
+    """u = (U0, A sin(k x)) is divergence-free and its advection is exactly
+    linear (U0 dv/dx), so the solver must carry the wave at the discrete
+    form's phase speed and damp it at the viscous rate plus the form's own:
+    skew U0 sin(kh)/(kh) and none; upwind3 U0 (8 sin kh - sin 2kh)/(6 kh)
+    and |U0| 4 sin^4(kh/2)/(3h). The midpoint rule's phase error, about
+    (w dt)^2 w t / 6 with w = k U0 = 3, is 4.5e-6 of A at dt = 1e-3, t = 1;
+    the two forms' predictions differ by 0.16 rad of phase and 5 % of
+    amplitude there, so each form passes only with its own."""
+    n, k, U0, A, mu, dt, steps = 32, 3, 1.0, 0.1, 0.01, 1e-3, 1000
+    s = _solver(n, mu, form=form)
+    h = s.grid.h
+    x, _ = s.grid.coords()
+    u0 = np.zeros((2, n, n))
+    u0[0] = U0
+    u0[1] = A * np.sin(k * x)[None, :]
+    s.set_velocity(u0)
+    _run(s, dt, steps)
+    t, kh = dt * steps, k * h
+    if form == "skew":
+        speed, damping = U0 * np.sin(kh) / kh, 0.0
+    else:
+        speed, damping = U0 * (8 * np.sin(kh) - np.sin(2 * kh)) / (6 * kh), abs(U0) * 4 * np.sin(kh / 2) ** 4 / (3 * h)
+    rate = mu * 4 * np.sin(kh / 2) ** 2 / h ** 2 + damping
+    expect = A * np.exp(-rate * t) * np.sin(k * (x - speed * t))
+    assert np.abs(s.u[1] - expect[None, :]).max() < 1e-5 * A
+    assert np.abs(s.u[0] - U0).max() < 1e-12
+
+
+def test_upwind3_advection_is_third_order():
+    """On a smooth field the upwind3 term's error against the exact u.grad u
+    falls as h^3 (the fourth-order central part and the h^3 damping term)."""
+    errs = []
+    for n in (16, 32, 64):
+        g = Grid(n, n, L, L)
+        x, y = g.coords()
+        X, Y = np.meshgrid(x, y)
+        u = np.stack([np.sin(X) * np.cos(Y) + 0.5, -np.cos(X) * np.sin(Y) + 0.3 * np.sin(X)])
+        ux_x, ux_y = np.cos(X) * np.cos(Y), -np.sin(X) * np.sin(Y)
+        uy_x, uy_y = np.sin(X) * np.sin(Y) + 0.3 * np.cos(X), -np.cos(X) * np.cos(Y)
+        exact = np.stack([u[0] * ux_x + u[1] * ux_y, u[0] * uy_x + u[1] * uy_y])
+        out = np.empty_like(u)
+        kf.stage_rhs_upwind3(u, u, 1.0, g.h, True, 0.0, 0.0, out)
+        errs.append(np.abs(-out - exact).max())
+    orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
+    assert np.all(orders > 2.8), orders

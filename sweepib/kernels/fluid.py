@@ -3,7 +3,11 @@
 Discrete operators are Peskin's central differences: D0 for gradient and
 divergence (Fourier symbol i g / h with g = sin(k h)), the 5-point Laplacian
 (symbol lam = -4 (sin^2(kx h/2) + sin^2(ky h/2)) / h^2), and skew-symmetric
-advection N(u) = (u.D0 u + D0.(u u)) / 2.
+advection N(u) = (u.D0 u + D0.(u u)) / 2. A second advection form,
+third-order upwind (``upwind3``), is there to measure the first's grid error
+against (docs/wo8_ladder.md): per direction a q_x ~ a D4 q + |a| h^3/12 d4 q,
+D4 the fourth-order central difference and d4 the fourth difference / h^4,
+i.e. (2 q_{i+1} + 3 q_i - 6 q_{i-1} + q_{i-2}) / (6 h) for a > 0.
 """
 import numpy as np
 from numba import njit, prange
@@ -159,10 +163,38 @@ def solve_factors(gx, gy, lamx, lamy, gamma, delta, scale, h=None):
     return (b, b * inv_gg) + (() if h is None else (h * inv_gg,))
 
 
+def _stage_rhs_upwind3(ua, u, rho, h, with_advection, alpha, beta, out):
+    """``_stage_rhs`` with the third-order upwind advection ua.grad ua in
+    place of the skew one (same arguments; ``with_advection`` must be True:
+    a run without advection takes ``_stage_rhs``). Not tuned: it is the
+    measuring form, not the default."""
+    ny, nx = u.shape[1], u.shape[2]
+    s = rho / (12.0 * h)
+    b = beta / (h * h)
+    for j in prange(ny):
+        jp, jpp = (j + 1) % ny, (j + 2) % ny
+        jm, jmm = (j - 1 + ny) % ny, (j - 2 + ny) % ny
+        for i in range(nx):
+            ip, ipp = (i + 1) % nx, (i + 2) % nx
+            im, imm = (i - 1 + nx) % nx, (i - 2 + nx) % nx
+            ax = ua[0, j, i]
+            ay = ua[1, j, i]
+            for c in range(2):
+                q = ua[c, j, i]
+                qe, qee, qw, qww = ua[c, j, ip], ua[c, j, ipp], ua[c, j, im], ua[c, j, imm]
+                qn, qnn, qs, qss = ua[c, jp, i], ua[c, jpp, i], ua[c, jm, i], ua[c, jmm, i]
+                adv = (ax * (8.0 * (qe - qw) - (qee - qww)) + abs(ax) * (qee + qww - 4.0 * (qe + qw) + 6.0 * q)
+                       + ay * (8.0 * (qn - qs) - (qnn - qss)) + abs(ay) * (qnn + qss - 4.0 * (qn + qs) + 6.0 * q))
+                out[c, j, i] = -s * adv + alpha * u[c, j, i] + b * (
+                    u[c, j, ip] + u[c, j, im] + u[c, jp, i] + u[c, jm, i] - 4.0 * u[c, j, i])
+
+
 # Each kernel twice: serial (prange runs as range), and row-parallel for a
 # run that asks for more than one thread (same results: no reductions).
 stage_rhs = njit(cache=True)(_stage_rhs)
 stage_rhs_parallel = njit(cache=True, parallel=True)(_stage_rhs)
+stage_rhs_upwind3 = njit(cache=True)(_stage_rhs_upwind3)
+stage_rhs_upwind3_parallel = njit(cache=True, parallel=True)(_stage_rhs_upwind3)
 spectral_solve = njit(cache=True)(_spectral_solve)
 spectral_solve_parallel = njit(cache=True, parallel=True)(_spectral_solve)
 potential_solve = njit(cache=True)(_potential_solve)
@@ -203,6 +235,22 @@ def stage_rhs_reference(ua, u, rho, h, with_advection=True, alpha=0.0, beta=0.0)
         conv = ux * _d0(q, 1, h) + uy * _d0(q, 0, h)
         div = _d0(ux * q, 1, h) + _d0(uy * q, 0, h)
         out[c] = (-rho * 0.5 * (conv + div) if with_advection else 0.0) + alpha * u[c] + beta * _lap(u[c], h)
+    return out
+
+
+def upwind3_reference(q, a, axis, h):
+    """a dq/dx_axis, third-order upwind (the ``upwind3`` form's per-direction term)."""
+    r = lambda k: np.roll(q, -k, axis)   # q at +k cells
+    central = (8 * (r(1) - r(-1)) - (r(2) - r(-2))) / (12 * h)
+    fourth = (r(2) + r(-2) - 4 * (r(1) + r(-1)) + 6 * q) / (12 * h)
+    return a * central + np.abs(a) * fourth
+
+
+def stage_rhs_upwind3_reference(ua, u, rho, h, alpha=0.0, beta=0.0):
+    out = np.empty_like(u)
+    for c in range(2):
+        adv = upwind3_reference(ua[c], ua[0], 1, h) + upwind3_reference(ua[c], ua[1], 0, h)
+        out[c] = -rho * adv + alpha * u[c] + beta * _lap(u[c], h)
     return out
 
 
