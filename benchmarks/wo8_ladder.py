@@ -179,7 +179,7 @@ def main():
         kept = kept_cube(spec, OUT)
         if kept.exists():
             cube = io.read(kept).sel(mechanism="peristalsis")
-            runs = [(int(n), cube.sel(nx=n).squeeze()) for n in cube.nx.values
+            runs = [(int(n), cube.sel(nx=n).squeeze()) for n in sorted(cube.nx.values)
                     if str(cube.sel(nx=n).status.values.squeeze()) == "ok"]
             if part == "448":      # a rung of the default ladder
                 ladders["skew"] = sorted(ladders["skew"] + runs, key=lambda r: r[0])
