@@ -78,6 +78,7 @@ SWEEPS = {"off": _ladder("advection-off", {"fluid.advection": False}),
           "no-beams": _ladder("wo8-no-beams", {"structure.k_beam": 0.0}, (512, 384))}
 
 
+SAME_SCENE = ("off", "upwind", "no-beams")   # the default's wave and walls, one numerical choice changed
 TITLES = {"skew": "the default (skew-symmetric advection, contraction 0.8)", "off": "no advection",
           "upwind": "third-order upwind advection", "gap": "contraction 0.5", "no-beams": "no beams (k_beam 0)"}
 
@@ -99,7 +100,7 @@ def ladder_rows(form, runs, default) -> list:
         u = float(x.u_mean)
         rows.append(f"| {TITLES[form]} | {n} x {int(x.ny)} | {float(x.dt):.3g} | "
                     f"{', '.join(f'{v:.3f}' for v in pulses(x))} | {u:.3f} | "
-                    f"{against(u, float(default[n].u_mean)) if form in ('off', 'upwind', 'no-beams') and n in default else '–'} | "
+                    f"{against(u, float(default[n].u_mean)) if form in SAME_SCENE and n in default else '–'} | "
                     f"{against(u, last) if last else '–'} | {against(u, top)} | "
                     f"{'{:.1f}, {:.1f}'.format(*cell_reynolds(x))} | {float(x.wall_time):.0f} |")
         last = u
@@ -143,15 +144,15 @@ def first_order_line(form, runs) -> str:
             + ".")
 
 
-def edge_force_rows() -> list:
+def edge_force_rows(scene_yaml: str) -> tuple[list, float]:
     """The walls' beam force where the SPEC's cosine bump meets the straight wall, grid by grid: the largest
     |F| (N/m^2, per unit length of wall) of ``beam_force_reference`` on a straight wall of points ds = h/2
     apart carrying the full bump, against a bump of the same width with a bounded fourth derivative, cos^4,
-    and the continuum's largest k_beam y'''' of the cosine bump."""
+    and the continuum's largest k_beam y'''' of the cosine bump, for the scene ``scene_yaml``."""
     from sweepib.kernels.forces import beam_force_reference
     from sweepib.kernels.mechanisms import max_bump_reference
     from sweepib.scene import scene_from_yaml
-    sc = scene_from_yaml(str(central_runs()[0][1].scene.values))
+    sc = scene_from_yaml(scene_yaml)
     sp, p = sc.structure, sc.mechanism.params
     w, amp = p.width * sp.length, 0.5 * sp.contraction * sp.diameter
     rows = []
@@ -209,7 +210,7 @@ def main():
     page += ["", "512 x 320's u_section against 384 x 240's over the last period (the heart's gap is at its "
              "narrowest, 0.2 d or 0.5 d, from t/T = 0.1 to 0.95 of each period):", "",
              head, "|" + "---|" * (head.count("|") - 1)] + [r for f, runs in ladders.items() for r in phase_rows(f, runs)]
-    rows, continuum = edge_force_rows()
+    rows, continuum = edge_force_rows(str(ladders["skew"][0][1].scene.values))
     head = ("| grid | ds (m) | cosine bump: largest beam force (N/m^2) | the tether drift that balances it / d | "
             "cos^4 bump: largest beam force (N/m^2) |")
     page += ["", "The walls' beam force on a straight wall carrying the full bump (no run: `beam_force_reference` at "
