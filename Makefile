@@ -27,9 +27,9 @@ venv: $(STAMP)
 run: $(STAMP)
 	$(BIN)/sweepib run $(SCENE) $(SET) -o $(OUT)
 
-## the unit and verification suite
+## the unit and verification suite, one worker per core, each test file on one worker (its fixtures built once)
 test: $(STAMP)
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n 2 --dist loadfile
 
 ## the paper's sweeps: run (resumable; finished jobs are skipped), gather -> results/<sweep>.nc, plot
 ## PRESET=quick|standard|paper, JOBS=N, BACKEND=loky|dask, SCHEDULER=tcp://HOST:PORT (dask)

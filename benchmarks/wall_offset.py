@@ -10,7 +10,11 @@
    (whose spreading makes a divergence-free force) by the engine's own run
    to steady state instead, which for the delta coupling gives the direct
    solve's walls (tests/test_delta.py).
-2. **Ladders** (hours, resumable): the peristalsis grid ladder of
+2. **Oscillating channel** (seconds): the same channel under an oscillating
+   body force, Wo 0.3-16, solved directly in the frequency domain, against
+   the exact Womersley channel: do the walls keep their first-order error
+   when the Stokes layer is only a cell or two thick?
+3. **Ladders** (hours, resumable): the peristalsis grid ladder of
    docs/accuracy.md (Wo = 1, f = 1 Hz, 2 periods, delta coupling, dt auto)
    with ``structure.wall_offset`` set to the measured offset, so the loop's
    hydrodynamic diameter is d on every grid (sweep `wall-offset-ladder`);
@@ -217,6 +221,102 @@ def poiseuille(width, shift, ds_factor=0.5, kernel="cosine", nx=16, inner_only=F
     return (y1 - ya) / grid.h, (yb - y2) / grid.h, flux_offset(grid, u, ya, yb), resid, slip
 
 
+OSC_WO = (0.3, 1.0, 2.0, 4.0, 8.0, 16.0)   # oscillating channel: Womersley numbers, d = the channel's width
+
+
+def womersley_flux(width, omega, nu=1.0):
+    """Complex flux amplitude of the exact oscillating flow (rho = 1) between
+    no-slip walls ``width`` apart, driven by the body force e^{i omega t}."""
+    k = np.sqrt(1j * omega / nu)
+    return (width - 2 / k * np.tanh(k * width / 2)) / (1j * omega)
+
+
+def oscillatory_channel(width, shift, wo, ds_factor=0.5, inner_only=False, nx=16):
+    """The channel of ``poiseuille`` under an oscillating body force e^{i omega t}
+    at Womersley number wo = d sqrt(omega / nu) (d = ``width`` cells, h = rho =
+    nu = 1), walls held still, solved directly in the frequency domain with
+    the engine's y-Laplacian symbol and delta stencils (every field is uniform
+    along the walls). Returns the relative error of the complex flux (that
+    of the piecewise-linear node profile between the point walls, as in
+    ``flux_offset``) against the exact Womersley channel of width d, each
+    wall's share (h, complex) of the narrowing that the exact channel needs
+    to carry that flux, and the velocity left at the points relative to the
+    peak. As wo -> 0 the share is ``flux_offset``'s steady one."""
+    grid, X, ds, ya, yb = channel(width, shift, ds_factor, nx)
+    n, half = len(X), len(X) // 2
+    omega = (wo / width) ** 2
+    st = PointStencil(grid, n).at(X)
+    lam_y = grid.symbols()[3]
+    field, out = np.zeros((2,) + grid.shape), np.zeros((n, 2))
+
+    def solve(r):            # (i omega - Laplacian) u = r for a profile r(y)
+        return np.fft.ifft(np.fft.fft(r) / (1j * omega - lam_y))
+
+    def at_walls(u):         # u(y) at each wall's points (the same at all of them)
+        v = []
+        for part in (u.real, u.imag):
+            field[0] = part[:, None]
+            v.append(st.interpolate(field, out)[:, 0].copy())
+        v = v[0] + 1j * v[1]
+        return np.array([v[:half].mean(), v[half:].mean()])
+
+    walls = []
+    for w in (0, 1):         # the profile of a unit force on each wall's points
+        F = np.zeros((n, 2))
+        F[w * half:(w + 1) * half, 0] = 1.0
+        field[...] = 0.0
+        st.spread(F, ds / grid.h ** 2, field)
+        walls.append(solve(field[0].mean(axis=1)))
+    u = solve(body_force(grid, ya, yb, inner_only)[:, 0])
+    f = np.linalg.solve(np.column_stack([at_walls(c) for c in walls]), -at_walls(u))
+    u = u + f[0] * walls[0] + f[1] * walls[1]
+    _, y = grid.coords()
+    yy = np.linspace(ya, yb, 2001)
+    flux = np.trapezoid(np.interp(yy, y, u.real) + 1j * np.interp(yy, y, u.imag), dx=(yb - ya) / 2000)
+    k, D = np.sqrt(1j * omega), complex(yb - ya)
+    for _ in range(60):      # Newton on the width whose exact flux is ``flux``
+        D -= (womersley_flux(D, omega) - flux) * 1j * omega / (1 - 1 / np.cosh(k * D / 2) ** 2)
+    slip = np.abs(at_walls(u)).max() / np.abs(u).max()
+    return flux / womersley_flux(yb - ya, omega) - 1, 0.5 * (yb - ya - D) / grid.h, slip
+
+
+def oscillatory_rows():
+    """(body force, Wo, then per width: the mean |flux| error over the sub-cell
+    positions and the mean narrowing share, then the largest slip), the delta
+    coupling's kernel at ds = h/2."""
+    rows = []
+    for driven, inside in DRIVEN.items():
+        for wo in OSC_WO:
+            cells, slip = [], 0.0
+            for width in WIDTHS:
+                r = [oscillatory_channel(width, s, wo, inner_only=inside) for s in SHIFTS]
+                cells.append((np.mean([abs(1 + e) - 1 for e, _, _ in r]), np.mean([o for _, o, _ in r])))
+                slip = max(slip, *(s for *_, s in r))
+            rows.append((driven, wo, cells, slip))
+    return rows
+
+
+def oscillatory_section(rows):
+    lines = ["## Oscillating channel flow: the walls against the Stokes layer", "",
+             "The same channels under an oscillating body force, walls held still, solved directly in the frequency "
+             "domain (`oscillatory_channel`: the y-Laplacian's symbol and the delta coupling's stencils, ds = h/2; "
+             "every field is uniform along the walls). Wo = d sqrt(ω / ν) with d the channel's width, as in the "
+             "scenes, so the Stokes layer is sqrt(2) d / Wo thick: "
+             + ", ".join(f"{np.sqrt(2) * WIDTHS[0] / wo:.1f}" for wo in OSC_WO[2:])
+             + f" cells at Wo = {', '.join(f'{w:g}' for w in OSC_WO[2:])} in the {WIDTHS[0]}-cell channel (the "
+             "tube's cells across d at 128²). Against the exact Womersley channel of width d: the error of the flux "
+             "amplitude, mean over the sub-cell positions, and each wall's share of the narrowing that carries that "
+             f"flux (complex: a phase; mean). As Wo → 0 the share is the steady one above (to 1e-8 h, "
+             "`tests/test_delta.py`); velocity left at the points: "
+             f"{max(r[3] for r in rows):.0e} of the peak at most.", "",
+             "| body force | Wo | " + " | ".join(f"{w} cells: \\|Q\\| error | share (h)" for w in WIDTHS) + " |",
+             "|---|---|" + "---|---|" * len(WIDTHS)]
+    for driven, wo, cells, _ in rows:
+        lines.append(f"| {driven} | {wo:g} | " + " | ".join(f"{e:+.1%} | {o.real:.3f} {o.imag:+.3f}i"
+                                                          for e, o in cells) + " |")
+    return lines + [""]
+
+
 HEART_GRIDS = (128, 256, 384, 512, 600)   # the neuromechanical ladders' grids (docs/contraction.md)
 
 
@@ -394,7 +494,7 @@ def first_order_fit(points, lo, hi):
     return (*coef, float(np.abs(A @ coef - u).max()), len(u))
 
 
-def page(tab, delta, tube_delta, ladder, accuracy, tube, fine, wo, accuracy_wo, wo_tube):
+def page(tab, osc, delta, tube_delta, ladder, accuracy, tube, fine, wo, accuracy_wo, wo_tube):
     cmd = ".venv/bin/python benchmarks/wall_offset.py --jobs 2"
     lines = ["# Wall offset: where an immersed wall's no-slip surface lies", "",
              f"Command: `{cmd}` (channel tables: `results/bench/wall_offset.nc`; the ladders' jobs under "
@@ -445,7 +545,7 @@ def page(tab, delta, tube_delta, ladder, accuracy, tube, fine, wo, accuracy_wo, 
             off = tab.heart_wall_offset_divergence_free.sel(box=b, heart_grid=n).values
             lines.append(f"| {b} | {n}² | {sh[0]:.2f} h | {off[0]:.3f} h | {sh[1]:.2f} h | {off[1]:.3f} h | "
                          f"{float(tab.heart_diameter_divergence_free.sel(box=b, heart_grid=n)):.4f} |")
-    lines += ["",
+    lines += ["", *oscillatory_section(osc),
               f"## Peristalsis grid ladder with the walls moved out by {delta:.2f} h", "",
               "Wo = 1, f = 1 Hz, 2 periods from rest, full box, delta coupling, dt auto. `without` is the ladder "
               "of docs/accuracy.md (`results/bench/accuracy_grid.nc`), `with` the same with "
@@ -511,7 +611,8 @@ def main():
     ladder, tube, fine, wo, wo_tube = (io.read(gather(s, results=OUT)).sel(mechanism="peristalsis") for s in specs)
     accuracy, accuracy_wo = (io.read(OUT / f"accuracy_{p}.nc").sel(mechanism="peristalsis") for p in ("grid", "wo"))
     out = ROOT / "docs" / "wall_offset.md"
-    write_page(out, page(tab, delta, tube_delta, ladder, accuracy, tube, fine, wo, accuracy_wo, wo_tube),
+    write_page(out, page(tab, oscillatory_rows(), delta, tube_delta, ladder, accuracy, tube, fine, wo, accuracy_wo,
+                         wo_tube),
                "<!-- wall-offset-tables:end -->")
     print(out)
 

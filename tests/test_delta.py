@@ -210,6 +210,33 @@ def test_poiseuille_channel_walls_and_the_offset_the_ladders_use():
     assert abs(df.sel(shift=0.0)).max() < 1e-6 < 0.2 < float(df.sel(shift=0.5).min())
 
 
+def test_oscillating_channel_walls_keep_first_order_error_in_thin_stokes_layers():
+    """The channel under an oscillating body force (benchmarks/wall_offset.py,
+    frequency domain): as Wo -> 0 each wall's share of the narrowing is the
+    steady direct solve's (two independent solves of the same limit), the
+    points do not move (to round-off; near the limit u ~ 1 / omega), and against the exact Womersley channel the flux
+    error halves when the cells across it double (first order: ratio 0.5),
+    also at Wo = 8 and 16, where the Stokes layer, sqrt(2) d / Wo, is 1.6
+    and 0.8 cells thick in the 9-cell channel. A wall that did not resolve it
+    would leave an error that does not shrink (ratio near 1); the band
+    0.4-0.6 allows the share's drift, 0.88 -> 0.79 h at Wo = 8."""
+    import sys
+    root = Path(__file__).resolve().parents[1]
+    sys.path.insert(0, str(root / "benchmarks"))
+    import wall_offset as wo
+
+    for inside in (False, True):
+        u, _, grid, ya, yb = wo.steady_channel(9, 0.25, inner_only=inside)
+        _, share, slip = wo.oscillatory_channel(9, 0.25, 1e-3, inner_only=inside)
+        assert abs(share - wo.flux_offset(grid, u, ya, yb)) < 1e-6 and slip < 1e-6   # u ~ 1 / omega there
+        for w in (8.0, 16.0):
+            runs = [wo.oscillatory_channel(n, 0.25, w, inner_only=inside) for n in (9, 18, 36)]
+            assert max(slip for *_, slip in runs) < 1e-12
+            err = [abs(1 + e) - 1 for e, *_ in runs]
+            assert err[0] < err[1] < err[2] < 0
+            assert 0.4 < err[1] / err[0] < 0.6 and 0.4 < err[2] / err[1] < 0.6
+
+
 def test_kernel_choice_is_validated_and_the_divergence_free_stencil_stays_peskins():
     from sweepib.errors import SceneError
     from sweepib.model import Model
