@@ -47,11 +47,13 @@ bench: bench-stability bench-step bench-accuracy bench-settling bench-coupling b
 
 ## largest stable dt map, fitted law, dt: auto and divergence checks -> docs/stability.md,
 ## long runs where beams set the step -> docs/stability_long.md, and the map again with the
-## defaults' 3-point kernel and divergence-free coupling -> docs/stability_defaults.md
+## defaults' 3-point kernel and divergence-free coupling -> docs/stability_defaults.md, and waves
+## steeper than the SPEC's past their rise -> docs/stability_steep.md
 bench-stability: $(STAMP)
 	$(BIN)/python benchmarks/stability.py
 	$(BIN)/python benchmarks/stability_long.py
 	$(BIN)/python benchmarks/stability_defaults.py
+	$(BIN)/python benchmarks/stability_steep.py
 
 ## one step against the FFT floor and a NumPy step, 128-600^2, 1 and 2 threads -> docs/performance.md;
 ## a stage with the Fourier solve fused into FFTW's 1D passes against the solver's own -> docs/fused_solve.md

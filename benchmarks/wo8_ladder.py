@@ -27,13 +27,18 @@ with one thing changed test that reading and the next candidate:
 - ``no-beams``: 384 x 240 and 512 x 320 without the walls' bending
   stiffness (``structure.k_beam: 0``; every heart-wall point follows its
   target, so the wave's shape does not need it): is the fall the beams'?
-  Sweep `wo8-no-beams`.
+  Sweep `wo8-no-beams`, with 640 x 400 one grid finer (where the beams'
+  step would be 3.1 times shorter than the tethers').
+- ``cos4``: the default with a cos^4 bump (``mechanism.bump: cos4``, C3)
+  in place of the SPEC's cosine one (C1), whose edges make the beams'
+  discrete force grow as ds^-2: does the ladder then converge, or fall as
+  the one without beams does? Sweep `wo8-cos4`.
 
 All are set against the default ladder of the same scene, the own-box runs
 of docs/placement.md (sweeps `placement-mid`, `placement-mid-ref`,
 `placement-mid-512`).
 
-    .venv/bin/python benchmarks/wo8_ladder.py [--parts off upwind gap 448 512-dt no-beams] [--jobs 2]
+    .venv/bin/python benchmarks/wo8_ladder.py [--parts off upwind gap 448 512-dt no-beams cos4] [--jobs 2]
     .venv/bin/python benchmarks/wo8_ladder.py --analyse-only
 
 Jobs under results/bench/<sweep>/ (resumable). Writes docs/wo8_ladder.md
@@ -74,13 +79,24 @@ SWEEPS = {"off": _ladder("advection-off", {"fluid.advection": False}),
           # coarser grids)? Its first period at half that step
           "512-dt": _ladder("wo8-512-dt", {"time.dt_safety": 0.3, "time.periods": 1}, (512,)),
           # or the walls' beams, whose term sets the step from 384 x 240 up? The two finest grids without them
-          # (every heart-wall point follows its target, so the bending stiffness does not shape the wave)
-          "no-beams": _ladder("wo8-no-beams", {"structure.k_beam": 0.0}, (512, 384))}
+          # (every heart-wall point follows its target, so the bending stiffness does not shape the wave), and
+          # without them one grid finer, 640 x 400 (whose beams would set a step 3.1 times the tethers' shorter)
+          "no-beams": _ladder("wo8-no-beams", {"structure.k_beam": 0.0}, (640, 512, 384)),
+          # or the cosine bump's edges, where the beams' force grows as ds^-2? The default with a cos^4 bump
+          # (C3: that force stays bounded)
+          "cos4": _ladder("wo8-cos4", {"mechanism.bump": "cos4"}),
+          # or the walls' leak? The SPEC wave takes lumen from the sealed loop, which the delta coupling's walls
+          # follow by leaking (docs/coupling.md); the lumen-keeping wave does not, here without beams (whose
+          # passive weight it would take: half the step)
+          "lumen": _ladder("wo8-lumen", {"structure.k_beam": 0.0, "mechanism.conserve_lumen": True},
+                           (512, 384, 256, 128))}
 
 
-SAME_SCENE = ("off", "upwind", "no-beams")   # the default's wave and walls, one numerical choice changed
+# one choice changed that leaves u_mean near the default's (not the gap's): set against it grid by grid
+AGAINST_DEFAULT = ("off", "upwind", "no-beams", "cos4", "lumen")
 TITLES = {"skew": "the default (skew-symmetric advection, contraction 0.8)", "off": "no advection",
-          "upwind": "third-order upwind advection", "gap": "contraction 0.5", "no-beams": "no beams (k_beam 0)"}
+          "upwind": "third-order upwind advection", "gap": "contraction 0.5", "no-beams": "no beams (k_beam 0)",
+          "cos4": "cos^4 bump", "lumen": "lumen-keeping wave, no beams"}
 
 
 def central_runs() -> list:
@@ -92,15 +108,15 @@ def central_runs() -> list:
 
 
 def ladder_rows(form, runs, default) -> list:
-    """One table row per run of one ladder ([(nx, run)], coarse first); a ladder of the same scene (another
-    advection, no beams) also against the default ladder's run on the same grid (``default``: {nx: run})."""
+    """One table row per run of one ladder ([(nx, run)], coarse first); one of AGAINST_DEFAULT also against
+    the default ladder's run on the same grid (``default``: {nx: run})."""
     top = float(runs[-1][1].u_mean)
     rows, last = [], None
     for n, x in runs:
         u = float(x.u_mean)
         rows.append(f"| {TITLES[form]} | {n} x {int(x.ny)} | {float(x.dt):.3g} | "
                     f"{', '.join(f'{v:.3f}' for v in pulses(x))} | {u:.3f} | "
-                    f"{against(u, float(default[n].u_mean)) if form in SAME_SCENE and n in default else '–'} | "
+                    f"{against(u, float(default[n].u_mean)) if form in AGAINST_DEFAULT and n in default else '–'} | "
                     f"{against(u, last) if last else '–'} | {against(u, top)} | "
                     f"{'{:.1f}, {:.1f}'.format(*cell_reynolds(x))} | {float(x.wall_time):.0f} |")
         last = u
@@ -159,11 +175,9 @@ def edge_force_rows(scene_yaml: str) -> tuple[list, float]:
     for n in GRIDS[:3] + (448, 512):
         ds = sp.ds_factor * sc.grid.lx / n
         s = np.arange(0.0, sp.length, ds)
-        x = s - 0.5 * sp.length
         tri = np.column_stack([np.arange(len(s) - 2), np.arange(1, len(s) - 1), np.arange(2, len(s))])
         peaks = []
-        for y in (max_bump_reference(s, 0.5 * sp.length, w, amp, np.zeros_like(s)),
-                  np.where(np.abs(x) <= w / 2, amp * np.cos(np.pi * x / w) ** 4, 0.0)):
+        for y in (max_bump_reference(s, 0.5 * sp.length, w, amp, power, np.zeros_like(s)) for power in (1, 2)):
             F = beam_force_reference(np.column_stack([s, y]), tri, np.zeros((len(tri), 2)), sp.k_beam, ds)
             peaks.append(float(np.abs(F).max()))
         rows.append(f"| {n} x {n * 5 // 8} | {ds:.3g} | {peaks[0]:.3g} | "

@@ -8,7 +8,7 @@ from .forces import BeamForce, SpringForce, TargetForce
 from .grid import Grid
 from .kernels.forces import net_force
 from .mechanisms import get_mechanism
-from .stability import choose_dt, effective_stiffness
+from .stability import STEEP_SLOPE, choose_dt, effective_stiffness
 from .stencil import PointStencil
 from .structure import racetrack
 
@@ -45,9 +45,10 @@ class Model:
         self.divergence_free = scene.solver.coupling == "divergence_free"
         # the delta coupling's kernel (the divergence-free stencil is Peskin's either way)
         kernel = "cosine" if self.divergence_free else scene.solver.delta_kernel
-        self.k_eff = effective_stiffness(self.forces, self.grid.h, st.ds,
-                                         getattr(self.mechanism, "k_muscle", 0.0), self.divergence_free,
-                                         self.mechanism.moves_whole_wall, kernel)
+        mech = self.mechanism
+        self.k_eff = effective_stiffness(self.forces, self.grid.h, st.ds, getattr(mech, "k_muscle", 0.0),
+                                         self.divergence_free,
+                                         mech.moves_whole_wall or mech.max_slope > STEEP_SLOPE, kernel)
         self.dt, self.steps_per_sample = choose_dt(scene, self.k_eff)
         self.t = 0.0
         self.step_count = 0

@@ -43,6 +43,13 @@ A_BEAM = 1.1      # at ds = h / 2; re-measured after the wall-junction fix (docs
 # k_beam x 16 it diverged at 0.6 x the A_BEAM law (t/T 0.24, 0.44), where the
 # SPEC wave holds, and ran at 0.3 x (docs/stability.md).
 A_BEAM_PASSIVE = 4.4
+# Steep waves: tethered walls whose targets rise steeper than STEEP_SLOPE
+# (peristalsis' bump narrower than 0.2 L, or cos^4, at c = 0.8) diverged at
+# `auto` where beams set the step (384 x 240 and 512 x 320, Wo = 8), near the
+# end of the wave's rise (t/T 0.06-0.095), and held at 0.9 x that step; without
+# beams they held (docs/stability_steep.md). The SPEC wave at c = 0.95, slope
+# 1.045, held. Their beams take A_BEAM_PASSIVE: `auto` at 0.5 x.
+STEEP_SLOPE = 1.05
 A_MUSCLE = 0.45   # an envelope, not a fit: see docs/stability.md
 # The divergence-free coupling differentiates the kernel, which sees the
 # walls' short bending modes that the delta kernel smooths away: its beams
@@ -94,8 +101,9 @@ def effective_stiffness(forces, h: float, ds: float, k_muscle: float = 0.0,
     measured weights of the modes the delta kernel resolves. The largest wins.
     Beams on a wall with untethered points take ``A_BEAM_PASSIVE`` (measured
     over long runs, not short probes), and so do all beams when the
-    mechanism moves whole walls (``moving_walls``: the lumen-keeping
-    peristaltic wave); under the divergence-free coupling
+    mechanism moves whole walls or drives them steeper than
+    ``STEEP_SLOPE`` (``moving_walls``: the lumen-keeping peristaltic wave,
+    steep waves); under the divergence-free coupling
     (``divergence_free``) every beam takes ``A_BEAM_DF``. Under the delta
     coupling each term is weighed by ``KERNEL_WEIGHT[kernel]`` (the
     divergence-free coupling's Peskin kernel weighs as the cosine one).

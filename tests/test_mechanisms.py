@@ -13,14 +13,41 @@ from sweepib.structure import racetrack
 SCENES = Path(__file__).resolve().parents[1] / "sweeps" / "scenes"
 
 
+@pytest.mark.parametrize("power", [1, 2])
 @pytest.mark.parametrize("n", [5, 200])
-def test_max_bump_matches_reference(n):
+def test_max_bump_matches_reference(n, power):
     rng = np.random.default_rng(n)
     s = np.sort(rng.uniform(0, 1, n))
     out = rng.uniform(0, 0.5, n)
-    ref = max_bump_reference(s, 0.4, 0.3, 0.8, out.copy())
-    max_bump(s, 0.4, 0.3, 0.8, out)
+    ref = max_bump_reference(s, 0.4, 0.3, 0.8, power, out.copy())
+    max_bump(s, 0.4, 0.3, 0.8, power, out)
     assert np.allclose(out, ref, rtol=0, atol=1e-15)
+
+
+@pytest.mark.parametrize("power", [1, 2, 3])
+def test_bump_slope_is_the_steepest_difference_quotient(power):
+    from sweepib.kernels.mechanisms import bump_slope
+    w = 0.2
+    s = np.linspace(-w, w, 400001)
+    g = max_bump_reference(s, 0.0, w, 1.0, power, np.zeros_like(s))
+    assert np.abs(np.diff(g) / np.diff(s)).max() == pytest.approx(bump_slope(w, power), rel=1e-8)
+
+
+def test_cos4_bump_has_a_bounded_fourth_difference_where_the_cosine_ones_grows():
+    """The cosine bump's curvature jumps at its edges, so its discrete fourth
+    difference there grows as ds^-2 (x4 per halving of ds); cos^4's fourth
+    derivative only jumps, so its fourth difference, a B-spline-weighted mean
+    of that derivative, stays below its largest value, 40 (pi / w)^4, at
+    every spacing."""
+    w = 0.2
+    peaks = {1: [], 2: []}
+    for ds in (w / 40, w / 80, w / 160):
+        s = np.arange(-w, w, ds)
+        for power in peaks:
+            g = max_bump_reference(s, 0.0, w, 1.0, power, np.zeros_like(s))
+            peaks[power].append(np.abs(np.diff(g, 4)).max() / ds ** 4)
+    assert all(3.5 < b / a < 4.5 for a, b in zip(peaks[1], peaks[1][1:]))
+    assert max(peaks[2]) <= 40 * (np.pi / w) ** 4 * (1 + 1e-6)
 
 
 @pytest.mark.parametrize("n", [7, 300])

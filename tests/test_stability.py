@@ -179,6 +179,29 @@ def test_auto_outlasts_the_instability_of_the_lumen_keeping_wave():
     assert ok.attrs["status"] == "ok", ok.attrs["reason"]
 
 
+def test_auto_outlasts_the_steep_waves_instability():
+    """Tethered walls driven steeper than STEEP_SLOPE (a bump of 0.15 L, slope
+    1.17) diverge near the end of the wave's rise at the tethered walls'
+    step on 384 x 240 at Wo = 8 (docs/stability_steep.md: the SPEC wave,
+    slope 0.88, holds there), and last past the rise with `dt: auto`, whose
+    beams then weigh as on passive walls; the SPEC wave's step is unchanged,
+    and so is the step where tethers set it (256 x 160)."""
+    import sys
+    from sweepib.stability import A_BEAM, A_BEAM_PASSIVE, STEEP_SLOPE
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    import stability_steep as steep
+
+    spec, sc = steep.scene(384, {}), steep.scene(384, {"mechanism.width": 0.15})
+    m_spec, m = Model(spec), Model(sc)
+    assert m_spec.mechanism.max_slope < STEEP_SLOPE < m.mechanism.max_slope
+    assert m.k_eff == pytest.approx(m_spec.k_eff * A_BEAM_PASSIVE / A_BEAM)   # the beams set both steps
+    assert Model(steep.scene(256, {"mechanism.width": 0.15})).dt == Model(steep.scene(256, {})).dt
+    bad = Simulation(sc.replace(**{"time.dt": m_spec.dt})).run()
+    assert bad.attrs["status"] == "diverged" and 0.06 < bad.attrs["fail_time"] < 0.1
+    ok = Simulation(sc).run()
+    assert ok.attrs["status"] == "ok", ok.attrs["reason"]
+
+
 def test_divergence_free_beams_get_their_own_weight_and_auto_holds_at_384():
     """Under the divergence-free coupling beams weigh A_BEAM_DF. At 384^2,
     where that sets the step, 200 steps from rest at `dt: auto` stay

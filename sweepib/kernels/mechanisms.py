@@ -5,24 +5,38 @@ import numpy as np
 from numba import njit
 
 
+BUMPS = {"cosine": 1, "cos4": 2}   # scene name -> max_bump's power
+
+
 @njit(cache=True)
-def max_bump(s, center, width, amplitude, out):
-    """out = max(out, amplitude * g(s - center)) with the cosine bump
-    g(x) = (1 + cos(2 pi x / width)) / 2 on |x| <= width / 2."""
+def max_bump(s, center, width, amplitude, power, out):
+    """out = max(out, amplitude * g(s - center)) with the bump
+    g(x) = ((1 + cos(2 pi x / width)) / 2)^power on |x| <= width / 2:
+    power 1 the cosine bump (C1: its curvature jumps at the edges),
+    power 2 cos^4 (C3: its fourth derivative stays bounded)."""
     half = 0.5 * width
     k = 2.0 * math.pi / width
     for i in range(s.shape[0]):
         x = s[i] - center
         if -half <= x <= half:
-            v = amplitude * 0.5 * (1.0 + math.cos(k * x))
+            g = 0.5 * (1.0 + math.cos(k * x))
+            v = amplitude * (g if power == 1 else g ** power)
             if v > out[i]:
                 out[i] = v
 
 
-def max_bump_reference(s, center, width, amplitude, out):
+def bump_slope(width, power):
+    """Largest |g'| of max_bump's bump: (pi / width) 2p cos^(2p-1) sin at
+    tan^2 = 1 / (2p - 1) (g = cos^(2p)(pi x / width)); pi / width for the
+    cosine bump, 3 sqrt(3) / 4 times that for cos^4."""
+    theta = math.atan(1.0 / math.sqrt(2 * power - 1))
+    return math.pi / width * 2 * power * math.cos(theta) ** (2 * power - 1) * math.sin(theta)
+
+
+def max_bump_reference(s, center, width, amplitude, power, out):
     x = np.asarray(s) - center
     g = np.where(np.abs(x) <= 0.5 * width, 0.5 * (1 + np.cos(2 * np.pi * x / width)), 0.0)
-    return np.maximum(out, amplitude * g)
+    return np.maximum(out, amplitude * g ** power)
 
 
 @njit(cache=True)

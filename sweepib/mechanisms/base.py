@@ -12,6 +12,7 @@ class Mechanism:
     pericardium_default = False
     Params = None
     moves_whole_wall = False   # read by the dt law: beams then weigh as on passive walls
+    max_slope = 0.0            # steepest wall slope the targets impose (dt law: stability.STEEP_SLOPE)
     variables: dict = {}  # name -> (dims, units, long_name) of what record()/summary() return
 
     @classmethod

@@ -8,7 +8,7 @@ import numpy as np
 
 from ..errors import SceneError
 from . import register
-from ..kernels.mechanisms import max_bump
+from ..kernels.mechanisms import BUMPS, bump_slope, max_bump
 from .base import WallTethers
 
 
@@ -16,6 +16,8 @@ from .base import WallTethers
 class ImpedanceParams:
     center: float = field(default=0.2, metadata=dict(range=(0, 1, True, True), doc="pinch centre / L"))
     width: float = field(default=0.1, metadata=dict(range=(0, 1, True, False), doc="pinch width / L"))
+    bump: str = field(default="cosine", metadata=dict(
+        choices=BUMPS, doc="the pinch's profile, as peristalsis' bump"))
     k_drive: float | None = field(default=None, metadata=dict(
         range=(0, math.inf, True, False), doc="tether stiffness of the pinch (null: k_target)"))
 
@@ -45,8 +47,9 @@ class Impedance(WallTethers):
         stations = np.flatnonzero(np.abs(s - self.sp) < 0.5 * self.w)
         super().__init__(scene, structure, stations)
         self.profile = np.zeros(len(self.s))
-        max_bump(self.s, self.sp, self.w, 1.0, self.profile)
+        max_bump(self.s, self.sp, self.w, 1.0, BUMPS[p.bump], self.profile)
         self.amp = 0.5 * scene.structure.contraction * scene.structure.diameter
+        self.max_slope = self.amp * bump_slope(self.w, BUMPS[p.bump])   # its passive beams weigh more anyway
         self.f = scene.time.frequency
 
     def displacement(self, t, out):

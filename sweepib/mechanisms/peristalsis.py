@@ -8,7 +8,7 @@ import numpy as np
 
 from ..errors import SceneError
 from . import register
-from ..kernels.mechanisms import conserve_area, max_bump
+from ..kernels.mechanisms import BUMPS, bump_slope, conserve_area, max_bump
 from .base import WallTethers
 
 
@@ -19,6 +19,8 @@ def _f(default, lo, hi, doc=""):
 @dataclass(frozen=True)
 class PeristalsisParams:
     width: float = _f(0.2, 0, 1, "bump width / L")
+    bump: str = field(default="cosine", metadata=dict(
+        choices=BUMPS, doc="cosine: (1 + cos(2 pi x / w)) / 2, C1; cos4: its square, C3 (docs/wo8_ladder.md)"))
     wave: str = field(default="coupled", metadata=dict(
         choices=("coupled", "constant"),
         doc="coupled: the wave crosses the section in one period; constant: at its f_ref speed"))
@@ -74,10 +76,12 @@ class Peristalsis(WallTethers):
         p = scene.mechanism.params
         L = scene.structure.length
         self.w = p.width * L
+        self.power = BUMPS[p.bump]
         self.s_start, self.s_end = 0.5 * self.w, L - 0.5 * self.w
         self.T = scene.period
         self.duration = self.T if p.wave == "coupled" else 1.0 / p.f_ref
         self.amp = 0.5 * scene.structure.contraction * scene.structure.diameter
+        self.max_slope = self.amp * bump_slope(self.w, self.power)
         self.window = np.sin(np.pi * self.s / L) ** 2 if p.conserve_lumen else None
         # the widening moves the whole section, and its beams then need the passive walls'
         # step where they set it (512 x 320 and its 256 x 160 proxy: docs/stability.md)
@@ -91,6 +95,6 @@ class Peristalsis(WallTethers):
         for k in range(max(k_first, 0), k_last + 1):  # waves still on the section
             A, prog = wave_amplitude(t - k * self.T, self.duration, p.rise, p.fall)
             sc = self.s_start + prog * (self.s_end - self.s_start)
-            max_bump(self.s, sc, self.w, self.amp * A, out)
+            max_bump(self.s, sc, self.w, self.amp * A, self.power, out)
         if self.window is not None:
             conserve_area(out, self.window, self.amp)
