@@ -73,7 +73,7 @@ def measure(label, nx, over) -> dict:
     if not ok:
         for _ in range(BISECT):
             mid = 0.5 * (lo + hi)
-            stable, t = holds(sc, mid * tethered)
+            stable, _ = holds(sc, mid * tethered)
             lo, hi = (mid, hi) if stable else (lo, mid)
     auto_ok, auto_fail = holds(sc)
     print(f"{label} {nx}: slope {model.mechanism.max_slope:.3f}, holds to {lo:.3f}, fails {hi:.3f}, "

@@ -33,12 +33,16 @@ with one thing changed test that reading and the next candidate:
   in place of the SPEC's cosine one (C1), whose edges make the beams'
   discrete force grow as ds^-2: does the ladder then converge, or fall as
   the one without beams does? Sweep `wo8-cos4`.
+- ``lumen``: the lumen-keeping wave (``mechanism.conserve_lumen: true``)
+  without beams: the SPEC wave takes lumen from the sealed loop, which the
+  delta coupling's walls follow by leaking; does the ladder converge when
+  they need not? Sweep `wo8-lumen`.
 
 All are set against the default ladder of the same scene, the own-box runs
 of docs/placement.md (sweeps `placement-mid`, `placement-mid-ref`,
 `placement-mid-512`).
 
-    .venv/bin/python benchmarks/wo8_ladder.py [--parts off upwind gap 448 512-dt no-beams cos4] [--jobs 2]
+    .venv/bin/python benchmarks/wo8_ladder.py [--parts off upwind gap 448 512-dt no-beams cos4 lumen] [--jobs 2]
     .venv/bin/python benchmarks/wo8_ladder.py --analyse-only
 
 Jobs under results/bench/<sweep>/ (resumable). Writes docs/wo8_ladder.md

@@ -46,7 +46,7 @@ A_BEAM_PASSIVE = 4.4
 # Steep waves: tethered walls whose targets rise steeper than STEEP_SLOPE
 # (peristalsis' bump narrower than 0.2 L, or cos^4, at c = 0.8) diverged at
 # `auto` where beams set the step (384 x 240 and 512 x 320, Wo = 8), near the
-# end of the wave's rise (t/T 0.06-0.095), and held at 0.9 x that step; without
+# end of the wave's rise (t/T 0.06-0.095), and held at 0.81-0.95 x that step; without
 # beams they held (docs/stability_steep.md). The SPEC wave at c = 0.95, slope
 # 1.045, held. Their beams take A_BEAM_PASSIVE: `auto` at 0.5 x.
 STEEP_SLOPE = 1.05
