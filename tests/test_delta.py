@@ -214,8 +214,9 @@ def test_oscillating_channel_walls_keep_first_order_error_in_thin_stokes_layers(
     """The channel under an oscillating body force (benchmarks/wall_offset.py,
     frequency domain): as Wo -> 0 each wall's share of the narrowing is the
     steady direct solve's (two independent solves of the same limit), the
-    points do not move (to round-off; near the limit u ~ 1 / omega), and against the exact Womersley channel the flux
-    error halves when the cells across it double (first order: ratio 0.5),
+    points do not move (to round-off; near the limit u ~ 1 / omega), and
+    against the exact Womersley channel the flux error halves when the
+    cells across it double (first order: ratio 0.5),
     also at Wo = 8 and 16, where the Stokes layer, sqrt(2) d / Wo, is 1.6
     and 0.8 cells thick in the 9-cell channel. A wall that did not resolve it
     would leave an error that does not shrink (ratio near 1); the band
