@@ -11,7 +11,7 @@ JOBS   ?= 2
 BACKEND ?= loky
 SCHEDULER ?=
 
-.PHONY: all run test sweep-wo sweep-freq report bench bench-stability bench-step bench-accuracy bench-settling bench-coupling bench-contraction bench-wall-offset bench-kernel bench-placement bench-wo8-ladder calibrate clean-venv
+.PHONY: all run test sweep-wo sweep-freq report bench bench-stability bench-step bench-accuracy bench-settling bench-coupling bench-contraction bench-wall-offset bench-kernel bench-placement bench-wo8-ladder bench-wo8-limit calibrate clean-venv
 
 all: run
 
@@ -43,7 +43,7 @@ report: $(STAMP)
 	$(BIN)/sweepib report --preset $(PRESET) --jobs $(JOBS) --backend $(BACKEND) $(if $(SCHEDULER),--scheduler $(SCHEDULER))
 
 ## benchmarks (tables in docs/, data in results/bench/)
-bench: bench-stability bench-step bench-accuracy bench-settling bench-coupling bench-contraction bench-wall-offset bench-kernel bench-placement bench-wo8-ladder
+bench: bench-stability bench-step bench-accuracy bench-settling bench-coupling bench-contraction bench-wall-offset bench-kernel bench-placement bench-wo8-ladder bench-wo8-limit
 
 ## largest stable dt map, fitted law, dt: auto and divergence checks -> docs/stability.md,
 ## long runs where beams set the step -> docs/stability_long.md, and the map again with the
@@ -99,6 +99,11 @@ bench-placement: $(STAMP)
 ## the default ladder -> docs/wo8_ladder.md (resumable; about 4 h 30 min of one core)
 bench-wo8-ladder: $(STAMP)
 	$(BIN)/python benchmarks/wo8_ladder.py --jobs $(JOBS)
+
+## peristalsis at Wo = 8 without beams, the walls moved out by 0, 0.37 and 0.77 h: the first quarter period on
+## 256 x 160 to 1024 x 640, two periods at 0.77 h to 640 x 400 -> docs/wo8_limit.md (resumable; about 3 h of one core)
+bench-wo8-limit: $(STAMP)
+	$(BIN)/python benchmarks/wo8_limit.py --jobs $(JOBS)
 
 ## neuromechanical muscle calibration at Wo = 1, 1 Hz -> docs/calibration.md
 calibrate: $(STAMP)

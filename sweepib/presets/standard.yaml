@@ -22,8 +22,11 @@
 #   256 x 160 holds peristalsis within 5 % of 384 x 240 at Wo 0.5-8 in this
 #   box (+0.8 ... +1.9 %; its runs take about 5x as long). 512 x 320 confirms
 #   384 x 240 at Wo = 2 (-0.2 %) but not at Wo = 8, where the placement means
-#   fall 3.65, 3.42, 3.13 U from 256 x 160 to 512 x 320 and are still falling
-#   (this box +23 % against 512 x 320's mean; no grid converged, as at Wo = 16);
+#   fall 3.65, 3.42, 3.13 U from 256 x 160 to 512 x 320: a first-order fall of
+#   about 7 h / d, whose limit without beams is about 2.54 U (walls moved out
+#   of the gap, docs/wo8_limit.md): this box is +51 % against it, 512 x 320
+#   +26 % (with the SPEC's beams the ladder has no limit: their force at the
+#   cosine bump's edges grows with the grid);
 #   at Wo = 4 512 x 320 is 4.4 % below 384 x 240 (this box +12.7 % against it).
 #   160 x 100 holds peristalsis at Wo <= 1 within 5 % at every placement but
 #   spans -14 ... +1 % at Wo 2-8 against 384 x 240 (-9 to -12 % in this box), so it was not

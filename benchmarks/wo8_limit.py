@@ -1,0 +1,189 @@
+"""Where is the Wo = 8 grid limit? Ladders with the walls moved out of the gap.
+
+docs/wo8_ladder.md finds peristalsis at Wo = 8 falling by 4-10 % a grid from
+384 x 240 to 640 x 400 in every variant tried. The reading tested here: a
+wall of points stops the fluid 0.37-0.77 h inside itself (docs/wall_offset.md),
+so the heart's 0.2 d gap at peak contraction is narrower by about 1.5 h than
+the points' gap, a first-order error that weighs heavily on a pump whose
+back-flow through the gap grows steeply with the gap's width. If so, ladders
+with every wall moved out by ``structure.wall_offset`` (a fixed number of
+cells, so 0 as h -> 0) share one limit, each approaches it linearly in h, and
+the offset that matches the walls' own one approaches it fastest.
+
+Peristalsis at Wo = 8, the `standard` preset (the presets' box at shift_y 0,
+the 3-point kernel, dt auto), no beams (``structure.k_beam: 0``: every point
+follows its target, so the step is the tethers' and the wave the
+mechanism's; docs/wo8_ladder.md) but in the last part, grids n x 5n/8:
+
+- ``proxy``: the first quarter period, when the loop spins up, at offsets 0,
+  0.37 and 0.77 h on 256 x 160 to 1024 x 640 (10 samples a run; the last,
+  u_section at t = T / 4, is the proxy). Sweep `wo8-limit-proxy`.
+- ``full``: 2 periods at offset 0.77 h on 256 x 160 to 640 x 400, against
+  the offset-0 ladder's second period (sweep `wo8-no-beams`, 4 periods).
+  Sweep `wo8-limit-offset`.
+- ``beams``: the same with the SPEC's walls (beams on) on 128 x 80 to
+  512 x 320, against the default ladder's own-box runs (docs/placement.md).
+  Sweep `wo8-limit-beams`.
+
+    .venv/bin/python benchmarks/wo8_limit.py [--parts proxy full beams] [--jobs 2]
+    .venv/bin/python benchmarks/wo8_limit.py --analyse-only
+
+Jobs under results/bench/<sweep>/ (resumable). Writes docs/wo8_limit.md
+(tables above the marker) and results/bench/<sweep>.nc.
+"""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+from sweepib import io  # noqa: E402
+from sweepib.sweep import run_sweep  # noqa: E402
+from pages import kept_cube, parts_parser, write_page  # noqa: E402
+from placement import _sweep, against, pulses  # noqa: E402
+from wall_offset import first_order_fit  # noqa: E402
+from wo8_ladder import SWEEPS as LADDERS, WO, central_runs  # noqa: E402
+
+OUT = ROOT / "results" / "bench"
+MARKER = "<!-- wo8-limit-tables:end -->"
+OFFSETS = (0.0, 0.37, 0.77)
+PROXY_GRIDS = (1024, 768, 640, 512, 384, 256)
+FULL_GRIDS = (640, 512, 384, 256)     # the longest first: two workers finish together
+NO_BEAMS = {"structure.k_beam": 0.0}
+FIT_FROM = 512          # the first quarter's first-order fits use the grids from this one up
+PERIODS_FIT_FROM = 384  # and the two-period runs' from this one
+
+
+def _offsets(name, grids, periods, offsets, extra=NO_BEAMS) -> dict:
+    spec = _sweep(name, "peristalsis", grids, WO, periods, extra)
+    return {**spec, "grid": {"grid.shift_y": [0.0], "structure.wall_offset": list(offsets)}}
+
+
+SWEEPS = {"proxy": _offsets("wo8-limit-proxy", PROXY_GRIDS, 0.25, OFFSETS),
+          "full": _offsets("wo8-limit-offset", FULL_GRIDS, 2, (0.77,)),
+          # the same with the SPEC's walls, whose beams set the step from 384 x 240 up (512 x 320: half the tethers')
+          "beams": _offsets("wo8-limit-beams", (512, 384, 256, 128), 2, (0.77,), {})}
+
+
+def cube_of(spec):
+    kept = kept_cube(spec, OUT)
+    return io.read(kept).sel(mechanism="peristalsis").squeeze("shift_y", drop=True) if kept.exists() else None
+
+
+def ok(x) -> bool:
+    return str(x.status.values) == "ok"
+
+
+def proxy_rows(cube) -> tuple[list, list]:
+    """One row per grid, the proxy at each offset; and the points [(nx, offset, proxy)]."""
+    rows, points = [], []
+    for n in sorted(cube.nx.values):
+        cells = []
+        for o in OFFSETS:
+            x = cube.sel(nx=n, wall_offset=o)
+            if ok(x):
+                u = float(x.u_section.dropna("time").values[-1])
+                points.append((int(n), o, u))
+                cells.append(f"{u:.3f}")
+            else:
+                cells.append(str(x.status.values))
+        rows.append(f"| {int(n)} x {int(n) * 5 // 8} | {cells_across(n):.0f} | " + " | ".join(cells) + " |")
+    return rows, points
+
+
+def fit_table(points, lo) -> str:
+    """The first-order fit u(nx, offset) = L + (B - a offset) / nx (docs/wall_offset.md's) of the ``points``
+    [(nx, offset, u)] from grid ``lo`` up, over all of them and, given 3 grids or more, once leaving the
+    finest out to predict it."""
+    top = max(n for n, *_ in points)
+    offsets = sorted({o for n, o, _ in points if n == top})
+    lines = ["The first-order fit u = L + (B - a offset) / nx over each offset's runs in a range of grids (as "
+             "docs/wall_offset.md fits Wo = 1): the grid limit L, and B / a, the offset that removes the "
+             "first-order error" + (f"; the first fit leaves {top} x {top * 5 // 8} out and predicts it:"
+                                    if len({n for n, *_ in points if n >= lo}) >= 3 else ":"), "",
+             f"| fit over | runs | L (U) | B / a (h) | largest residual (U) | {top} x {top * 5 // 8}: predicted / "
+             "measured, " + ", ".join(f"offset {o:g} h" for o in offsets) + " |", "|---|---|---|---|---|---|"]
+    grids = sorted({n for n, *_ in points if n >= lo})
+    for hi in grids[-2 if len(grids) >= 3 else -1:]:
+        L, B, a, resid, used = first_order_fit(points, lo, hi)
+        pred = [f"{L + (B - a * o) / top:.3f} / {u:.3f}" for n, o, u in sorted(points, key=lambda p: p[1])
+                if n == top] if hi < top else ["–"]
+        lines.append(f"| {lo} x {lo * 5 // 8} – {hi} x {hi * 5 // 8} | {used} | {L:.3f} | "
+                     f"{B / a:.2f} | {resid:.3f} | {', '.join(pred)} |")
+    return "\n".join(lines)
+
+
+def periods_section(title, part, plain, plain_name) -> list:
+    """A part's runs at offset 0.77 h period by period against the offset-0 runs ``plain`` ({nx: run}), and
+    the first-order fit of their first and second periods (given both offsets on 2 grids or more)."""
+    cube = cube_of(SWEEPS[part])
+    if cube is None:
+        return []
+    head = ("| grid | offset 0.77 h: per-period u/U | offset 0: per-period u/U | period 2, offset 0.77 against "
+            "offset 0 | dt (s) | wall (s) |")
+    page = ["", f"## {title}", "", f"Sweep `{SWEEPS[part]['name']}` against {plain_name}:", "",
+            head, "|" + "---|" * (head.count("|") - 1)]
+    points, first = [], []
+    for n in sorted(cube.nx.values):
+        x, zero = cube.sel(nx=n).squeeze(), plain.get(int(n))
+        p0 = pulses(zero.squeeze()) if zero is not None and ok(zero.squeeze()) else None
+        if not ok(x):
+            page.append(f"| {int(n)} x {int(n) * 5 // 8} | {x.status.values}: {x.reason.values} | | | | |")
+            continue
+        p = pulses(x)
+        points += [(int(n), 0.77, p[1])] + ([(int(n), 0.0, p0[1])] if p0 is not None else [])
+        first += [(int(n), 0.77, p[0])] + ([(int(n), 0.0, p0[0])] if p0 is not None else [])
+        page.append(f"| {int(n)} x {int(n) * 5 // 8} | {', '.join(f'{v:.3f}' for v in p)} | "
+                    f"{'–' if p0 is None else ', '.join(f'{v:.3f}' for v in p0)} | "
+                    f"{'–' if p0 is None else against(p[1], p0[1])} | {float(x.dt):.3g} | {float(x.wall_time):.0f} |")
+    lo = PERIODS_FIT_FROM
+    if len({n for n, o, _ in points if o == 0.0 and n >= lo}) < 2:
+        return page
+    L1, L2 = (first_order_fit(pts, lo, max(n for n, *_ in pts))[0] for pts in (first, points))
+    return page + ["", "Of the second period:", "", fit_table(points, lo), "",
+                   f"The same fit of the first period over every grid from {lo} x {lo * 5 // 8}: L = {L1:.3f} U. With "
+                   "periods 3 and 4 as period 2 (the offset-0 runs: within 0.5 %), a 4-period u_mean's limit is "
+                   f"(L1 + 3 L2) / 4 = {(L1 + 3 * L2) / 4:.3f} U."]
+
+
+def cells_across(n) -> float:
+    """Cells across the tube (d = 9 cells on 128 x 80)."""
+    return 9 * n / 128
+
+
+def main():
+    args = parts_parser(__doc__, SWEEPS).parse_args()
+    for part, spec in SWEEPS.items():
+        if not args.analyse_only and part in args.parts:
+            run_sweep(spec, results=OUT, n_jobs=args.jobs)
+    page = ["# Where is the Wo = 8 grid limit?", "",
+            "Command: `.venv/bin/python benchmarks/wo8_limit.py` (sweeps "
+            + ", ".join(f"`{spec['name']}`" for spec in SWEEPS.values())
+            + ", jobs under `results/bench/<sweep>/`, cubes `results/bench/<sweep>.nc`). Peristalsis at Wo = 8, "
+            "the `standard` preset (the presets' box at shift_y 0, the 3-point kernel, dt auto) without beams "
+            "(`structure.k_beam: 0`) but in the last section, every wall moved out of the tube by "
+            "`structure.wall_offset` cells. One thread per run."]
+    proxy = cube_of(SWEEPS["proxy"])
+    if proxy is not None:
+        rows, points = proxy_rows(proxy)
+        head = "| grid | cells across d | " + " | ".join(f"offset {o:g} h" for o in OFFSETS) + " |"
+        page += ["", "## The first quarter period", "",
+                 "u_section / U at t = T / 4 (the loop spinning up; sweep `wo8-limit-proxy`):", "",
+                 head, "|" + "---|" * (head.count("|") - 1)] + rows
+        if len({n for n, *_ in points if n >= FIT_FROM}) >= 3:
+            page += ["", fit_table(points, FIT_FROM)]
+    plain = cube_of(LADDERS["no-beams"])
+    page += periods_section("Two periods, no beams", "full", {int(n): plain.sel(nx=n) for n in plain.nx.values},
+                            "the ladder without beams (sweep `wo8-no-beams`, docs/wo8_ladder.md)")
+    page += periods_section("Two periods, the SPEC's walls (with beams)", "beams", dict(central_runs()),
+                            "the default ladder (docs/placement.md's own-box runs)")
+    page += [""]
+    write_page(ROOT / "docs" / "wo8_limit.md", "\n".join(page), MARKER)
+    print("\n".join(page))
+
+
+if __name__ == "__main__":
+    main()
