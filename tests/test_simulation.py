@@ -132,10 +132,12 @@ def test_timed_checkpoints_carry_the_loop_time_across_a_restart(tmp_path):
     sim.n_steps = 200      # a restart file is due on every 64th step: the last one at 192
     first = sim.run()
     assert ckpt.exists()
+    before = Simulation.read_checkpoint(ckpt)["wall"]    # the loop time of the 192 steps before it
     resumed = sweepib.simulate(None, resume=ckpt)
     assert resumed.attrs["restarted_at_step"] == 192 and first.attrs["restarted_at_step"] == 0
-    # the resumed run's loop time includes the 192 steps run before the restart
-    assert resumed.attrs["wall_time"] > first.attrs["wall_time"] * 192 / 200 > 0
+    # the resumed run's loop time is the restart file's plus its own 8 steps' (no two timings compared)
+    assert resumed.attrs["wall_before_restart"] == before > 0
+    assert resumed.attrs["wall_time"] > before
 
 
 def test_cli_resume_requires_existing_checkpoint(capsys, tmp_path):
