@@ -101,8 +101,8 @@ bench-wo8-ladder: $(STAMP)
 	$(BIN)/python benchmarks/wo8_ladder.py --jobs $(JOBS)
 
 ## peristalsis at Wo = 8 without beams, the walls moved out by 0, 0.37 and 0.77 h: the first quarter period on
-## 256 x 160 to 1024 x 640, two periods at 0.77 h to 640 x 400, and two with the SPEC's beams to 512 x 320
-## -> docs/wo8_limit.md (resumable; about 2 h 30 min of one core)
+## 256 x 160 to 1024 x 640, two periods at 0.77 h to 640 x 400, two with the SPEC's beams to 512 x 320, and the
+## quarter period at Wo = 4 -> docs/wo8_limit.md (resumable; about 2 h 50 min of one core)
 bench-wo8-limit: $(STAMP)
 	$(BIN)/python benchmarks/wo8_limit.py --jobs $(JOBS)
 

@@ -24,8 +24,11 @@ mechanism's; docs/wo8_ladder.md) but in the last part, grids n x 5n/8:
 - ``beams``: the same with the SPEC's walls (beams on) on 128 x 80 to
   512 x 320, against the default ladder's own-box runs (docs/placement.md).
   Sweep `wo8-limit-beams`.
+- ``proxy-wo4``: the first quarter period at Wo = 4, offsets 0 and 0.77 h,
+  384 x 240 to 768 x 480: does the offset that removes the first-order
+  error fall with Wo (0.03 h at Wo = 1)? Sweep `wo4-limit-proxy`.
 
-    .venv/bin/python benchmarks/wo8_limit.py [--parts proxy full beams] [--jobs 2]
+    .venv/bin/python benchmarks/wo8_limit.py [--parts proxy full beams proxy-wo4] [--jobs 2]
     .venv/bin/python benchmarks/wo8_limit.py --analyse-only
 
 Jobs under results/bench/<sweep>/ (resumable). Writes docs/wo8_limit.md
@@ -57,15 +60,17 @@ FIT_FROM = 512          # the first quarter's first-order fits use the grids fro
 PERIODS_FIT_FROM = 384  # and the two-period runs' from this one
 
 
-def _offsets(name, grids, periods, offsets, extra=NO_BEAMS) -> dict:
-    spec = _sweep(name, "peristalsis", grids, WO, periods, extra)
+def _offsets(name, grids, periods, offsets, extra=NO_BEAMS, wo=WO) -> dict:
+    spec = _sweep(name, "peristalsis", grids, wo, periods, extra)
     return {**spec, "grid": {"grid.shift_y": [0.0], "structure.wall_offset": list(offsets)}}
 
 
 SWEEPS = {"proxy": _offsets("wo8-limit-proxy", PROXY_GRIDS, 0.25, OFFSETS),
           "full": _offsets("wo8-limit-offset", FULL_GRIDS, 2, (0.77,)),
           # the same with the SPEC's walls, whose beams set the step from 384 x 240 up (512 x 320: half the tethers')
-          "beams": _offsets("wo8-limit-beams", (512, 384, 256, 128), 2, (0.77,), {})}
+          "beams": _offsets("wo8-limit-beams", (512, 384, 256, 128), 2, (0.77,), {}),
+          # does the offset that removes the first-order error fall with Wo (0.03 h at Wo = 1)?
+          "proxy-wo4": _offsets("wo4-limit-proxy", PROXY_GRIDS[1:5], 0.25, (0.0, 0.77), wo=4.0)}
 
 
 def cube_of(spec):
@@ -82,16 +87,28 @@ def proxy_rows(cube) -> tuple[list, list]:
     rows, points = [], []
     for n in sorted(cube.nx.values):
         cells = []
-        for o in OFFSETS:
+        for o in cube.wall_offset.values:
             x = cube.sel(nx=n, wall_offset=o)
             if ok(x):
                 u = float(x.u_section.dropna("time").values[-1])
-                points.append((int(n), o, u))
+                points.append((int(n), float(o), u))
                 cells.append(f"{u:.3f}")
             else:
                 cells.append(str(x.status.values))
         rows.append(f"| {int(n)} x {int(n) * 5 // 8} | {cells_across(n):.0f} | " + " | ".join(cells) + " |")
     return rows, points
+
+
+def proxy_section(part, title) -> list:
+    """A proxy part's table and first-order fits."""
+    cube = cube_of(SWEEPS[part])
+    if cube is None:
+        return []
+    rows, points = proxy_rows(cube)
+    head = "| grid | cells across d | " + " | ".join(f"offset {o:g} h" for o in cube.wall_offset.values) + " |"
+    page = ["", f"## {title}", "", f"u_section / U at t = T / 4 (the loop spinning up; sweep "
+            f"`{SWEEPS[part]['name']}`):", "", head, "|" + "---|" * (head.count("|") - 1)] + rows
+    return page + (["", fit_table(points, FIT_FROM)] if len({n for n, *_ in points if n >= FIT_FROM}) >= 3 else [])
 
 
 def fit_table(points, lo) -> str:
@@ -166,15 +183,8 @@ def main():
             "the `standard` preset (the presets' box at shift_y 0, the 3-point kernel, dt auto) without beams "
             "(`structure.k_beam: 0`) but in the last section, every wall moved out of the tube by "
             "`structure.wall_offset` cells. One thread per run."]
-    proxy = cube_of(SWEEPS["proxy"])
-    if proxy is not None:
-        rows, points = proxy_rows(proxy)
-        head = "| grid | cells across d | " + " | ".join(f"offset {o:g} h" for o in OFFSETS) + " |"
-        page += ["", "## The first quarter period", "",
-                 "u_section / U at t = T / 4 (the loop spinning up; sweep `wo8-limit-proxy`):", "",
-                 head, "|" + "---|" * (head.count("|") - 1)] + rows
-        if len({n for n, *_ in points if n >= FIT_FROM}) >= 3:
-            page += ["", fit_table(points, FIT_FROM)]
+    for part, title in (("proxy", "The first quarter period"), ("proxy-wo4", "The first quarter period at Wo = 4")):
+        page += proxy_section(part, title)
     plain = cube_of(LADDERS["no-beams"])
     page += periods_section("Two periods, no beams", "full", {int(n): plain.sel(nx=n) for n in plain.nx.values},
                             "the ladder without beams (sweep `wo8-no-beams`, docs/wo8_ladder.md)")
