@@ -44,6 +44,7 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from sweepib import io  # noqa: E402
+from sweepib.scene import scene_from_yaml  # noqa: E402
 from sweepib.sweep import run_sweep  # noqa: E402
 from pages import kept_cube, parts_parser, write_page  # noqa: E402
 from placement import _sweep, against, pulses  # noqa: E402
@@ -84,6 +85,8 @@ def ok(x) -> bool:
 
 def proxy_rows(cube) -> tuple[list, list]:
     """One row per grid, the proxy at each offset; and the points [(nx, offset, proxy)]."""
+    sc = scene_from_yaml(str(cube.scene.values.flat[0]))
+    d_over_lx = sc.structure.diameter / sc.grid.lx     # cells across d = nx d / lx
     rows, points = [], []
     for n in sorted(cube.nx.values):
         cells = []
@@ -95,7 +98,7 @@ def proxy_rows(cube) -> tuple[list, list]:
                 cells.append(f"{u:.3f}")
             else:
                 cells.append(str(x.status.values))
-        rows.append(f"| {int(n)} x {int(n) * 5 // 8} | {cells_across(n):.0f} | " + " | ".join(cells) + " |")
+        rows.append(f"| {int(n)} x {int(n) * 5 // 8} | {n * d_over_lx:.0f} | " + " | ".join(cells) + " |")
     return rows, points
 
 
@@ -164,11 +167,6 @@ def periods_section(title, part, plain, plain_name) -> list:
                    f"The same fit of the first period over every grid from {lo} x {lo * 5 // 8}: L = {L1:.3f} U. With "
                    "periods 3 and 4 as period 2 (the offset-0 runs: within 0.5 %), a 4-period u_mean's limit is "
                    f"(L1 + 3 L2) / 4 = {(L1 + 3 * L2) / 4:.3f} U."]
-
-
-def cells_across(n) -> float:
-    """Cells across the tube (d = 9 cells on 128 x 80)."""
-    return 9 * n / 128
 
 
 def main():
