@@ -27,8 +27,15 @@ mechanism's; docs/wo8_ladder.md) but in the last part, grids n x 5n/8:
 - ``proxy-wo4``: the first quarter period at Wo = 4, offsets 0 and 0.77 h,
   384 x 240 to 768 x 480: does the offset that removes the first-order
   error fall with Wo (0.03 h at Wo = 1)? Sweep `wo4-limit-proxy`.
+- ``proxy-across-wo``: the same at the other Wo of `make sweep-wo`'s extremes
+  and middle (0.3, 1, 2, 16): where does the first-order error appear?
+  Sweep `wo-limit-proxy`.
+- ``coarse-across-wo``: the same on the cheap grids (128 x 80 to 256 x 160)
+  at offsets 0 to 0.75 h, against each Wo's limit from the fine grids: does
+  an offset take out the first-order error where `standard` runs?
+  Sweep `wo-limit-coarse`.
 
-    .venv/bin/python benchmarks/wo8_limit.py [--parts proxy full beams proxy-wo4] [--jobs 2]
+    .venv/bin/python benchmarks/wo8_limit.py [--parts proxy full beams proxy-wo4 proxy-across-wo coarse-across-wo] [--jobs 2]
     .venv/bin/python benchmarks/wo8_limit.py --analyse-only
 
 Jobs under results/bench/<sweep>/ (resumable). Writes docs/wo8_limit.md
@@ -58,6 +65,7 @@ PROXY_GRIDS = (1024, 768, 640, 512, 384, 256)
 FULL_GRIDS = (640, 512, 384, 256)     # the longest first: two workers finish together
 NO_BEAMS = {"structure.k_beam": 0.0}
 FIT_FROM = 512          # the first quarter's first-order fits use the grids from this one up
+FINE_TOP = 768          # and, across Wo, to this one (the finest every Wo has)
 PERIODS_FIT_FROM = 384  # and the two-period runs' from this one
 
 
@@ -72,6 +80,14 @@ SWEEPS = {"proxy": _offsets("wo8-limit-proxy", PROXY_GRIDS, 0.25, OFFSETS),
           "beams": _offsets("wo8-limit-beams", (512, 384, 256, 128), 2, (0.77,), {}),
           # does the offset that removes the first-order error fall with Wo (0.03 h at Wo = 1)?
           "proxy-wo4": _offsets("wo4-limit-proxy", PROXY_GRIDS[1:5], 0.25, (0.0, 0.77), wo=4.0)}
+# and at the other Wo (one sweep, a Wo axis)
+ACROSS_WO = (16.0, 2.0, 1.0, 0.3)
+SWEEPS["proxy-across-wo"] = _offsets("wo-limit-proxy", PROXY_GRIDS[1:5], 0.25, (0.0, 0.77), wo=None)
+SWEEPS["proxy-across-wo"]["grid"]["fluid.wo"] = list(ACROSS_WO)
+# and on the cheap grids, every Wo, offsets from 0 to past the fits' B / a
+COARSE_GRIDS, COARSE_OFFSETS = (256, 192, 160, 128), (0.0, 0.25, 0.5, 0.75)
+SWEEPS["coarse-across-wo"] = _offsets("wo-limit-coarse", COARSE_GRIDS, 0.25, COARSE_OFFSETS, wo=None)
+SWEEPS["coarse-across-wo"]["grid"]["fluid.wo"] = sorted(ACROSS_WO + (4.0, WO), reverse=True)
 
 
 def cube_of(spec):
@@ -83,35 +99,107 @@ def ok(x) -> bool:
     return str(x.status.values) == "ok"
 
 
+def proxy(x) -> float:
+    """A run's proxy: u_section / U at its last sample (t = T / 4)."""
+    return float(x.u_section.dropna("time").values[-1])
+
+
+def d_over_lx(cube) -> float:
+    """The runs' tube diameter over the box width: cells across d = nx d / lx."""
+    sc = scene_from_yaml(str(cube.scene.values.flat[0]))
+    return sc.structure.diameter / sc.grid.lx
+
+
 def proxy_rows(cube) -> tuple[list, list]:
     """One row per grid, the proxy at each offset; and the points [(nx, offset, proxy)]."""
-    sc = scene_from_yaml(str(cube.scene.values.flat[0]))
-    d_over_lx = sc.structure.diameter / sc.grid.lx     # cells across d = nx d / lx
-    rows, points = [], []
+    rows, points, per_nx = [], [], d_over_lx(cube)
     for n in sorted(cube.nx.values):
         cells = []
         for o in cube.wall_offset.values:
             x = cube.sel(nx=n, wall_offset=o)
             if ok(x):
-                u = float(x.u_section.dropna("time").values[-1])
+                u = proxy(x)
                 points.append((int(n), float(o), u))
                 cells.append(f"{u:.3f}")
             else:
                 cells.append(str(x.status.values))
-        rows.append(f"| {int(n)} x {int(n) * 5 // 8} | {n * d_over_lx:.0f} | " + " | ".join(cells) + " |")
+        rows.append(f"| {int(n)} x {int(n) * 5 // 8} | {n * per_nx:.0f} | " + " | ".join(cells) + " |")
     return rows, points
 
 
-def proxy_section(part, title) -> list:
-    """A proxy part's table and first-order fits."""
-    cube = cube_of(SWEEPS[part])
-    if cube is None:
-        return []
+def proxy_cubes() -> dict:
+    """The first quarter's runs by Wo, Wo = 8 first: {wo: (cube over nx x wall_offset, its sweep's name)}."""
+    cubes = {}
+    for part, wo in (("proxy", WO), ("proxy-wo4", 4.0), ("proxy-across-wo", None)):
+        cube = cube_of(SWEEPS[part])
+        if cube is None:
+            continue
+        for w in ([wo] if wo is not None else cube.wo.values):
+            cubes[float(w)] = (cube if wo is not None else cube.sel(wo=w), SWEEPS[part]["name"])
+    return dict(sorted(cubes.items(), key=lambda kv: (kv[0] != WO, kv[0])))
+
+
+def proxy_section(cube, sweep, title) -> tuple[list, list]:
+    """A proxy cube's table and first-order fits; and its points [(nx, offset, proxy)]."""
     rows, points = proxy_rows(cube)
     head = "| grid | cells across d | " + " | ".join(f"offset {o:g} h" for o in cube.wall_offset.values) + " |"
-    page = ["", f"## {title}", "", f"u_section / U at t = T / 4 (the loop spinning up; sweep "
-            f"`{SWEEPS[part]['name']}`):", "", head, "|" + "---|" * (head.count("|") - 1)] + rows
-    return page + (["", fit_table(points, FIT_FROM)] if len({n for n, *_ in points if n >= FIT_FROM}) >= 3 else [])
+    page = ["", f"## {title}", "", f"u_section / U at t = T / 4 (the loop spinning up; sweep `{sweep}`):", "",
+            head, "|" + "---|" * (head.count("|") - 1)] + rows
+    return page + (["", fit_table(points, FIT_FROM)] if len({n for n, *_ in points if n >= FIT_FROM}) >= 3
+                   else []), points
+
+
+def limits(fits) -> dict:
+    """Each Wo's first-quarter fit over FIT_FROM ... FINE_TOP: {wo: (L, B, a, largest residual)}."""
+    return {wo: first_order_fit(points, FIT_FROM, FINE_TOP)[:4] for wo, (points, _) in fits.items()
+            if len({n for n, *_ in points if FIT_FROM <= n <= FINE_TOP}) >= 2}
+
+
+def across_wo_section(fits) -> list:
+    """One row per Wo of the first quarter's fit over FIT_FROM ... FINE_TOP (the grids every Wo has)."""
+    hi = FINE_TOP
+    page = ["", "## The first quarter period across Wo", "",
+            f"Each Wo's fit over {FIT_FROM} x {FIT_FROM * 5 // 8} – {hi} x {hi * 5 // 8} (offsets 0 and 0.77 h; "
+            "at Wo = 8 the 0.37 h runs too). `first-order error` is B / (L nx) written as k h / d, the walls at "
+            "their points' relative error on a grid with d / h cells across the tube; at k h / d = 5 % the tube "
+            "needs 20 k cells across, the grid nx of the next column:", "",
+            f"| Wo | L (U) | B / a (h) | first-order error k (x h / d) | 5 %: cells across d, nx | largest residual "
+            f"(U) | {hi} x {hi * 5 // 8}, offset 0, against L | offset 0.77 h against L |",
+            "|---|---|---|---|---|---|---|---|"]
+    for wo, (L, B, a, resid) in limits(fits).items():
+        points, d_over_lx = fits[wo]
+        k = B * d_over_lx / L
+        at = {o: u for n, o, u in points if n == hi}
+        page.append(f"| {wo:g} | {L:.3f} | {B / a:.2f} | {k:.1f} | {20 * k:.0f}, {20 * k / d_over_lx:.0f} | "
+                    f"{resid:.3f} | " + " | ".join(against(at[o], L) if o in at else "–" for o in (0.0, 0.77)) + " |")
+    return page
+
+
+def coarse_section(fits) -> list:
+    """The cheap grids' first quarter at each offset against the fine grids' limit L of the same Wo."""
+    cube = cube_of(SWEEPS["coarse-across-wo"])
+    if cube is None:
+        return []
+    lims = limits(fits)
+    offsets = [float(o) for o in cube.wall_offset.values]
+    page = ["", "## The cheap grids across Wo", "",
+            f"u_section / U at t = T / 4 on the grids `standard` and its neighbours run (sweep "
+            f"`{SWEEPS['coarse-across-wo']['name']}`), against the limit L of the same Wo from the fine grids "
+            "(the table above). A cell nearest L in its row is in bold:", "",
+            "| Wo | grid | " + " | ".join(f"offset {o:g} h" for o in offsets) + " |",
+            "|---|---|" + "---|" * len(offsets)]
+    for wo in sorted(cube.wo.values):
+        if float(wo) not in lims:
+            continue
+        L = lims[float(wo)][0]
+        for n in sorted(cube.nx.values):
+            x = cube.sel(wo=wo, nx=n)
+            errs = [proxy(x.sel(wall_offset=o)) / L - 1 if ok(x.sel(wall_offset=o)) else None for o in offsets]
+            best = min((abs(e) for e in errs if e is not None), default=None)
+            cells = [str(x.sel(wall_offset=o).status.values) if e is None else
+                     (f"**{e:+.1%}**" if abs(e) == best else f"{e:+.1%}") for o, e in zip(offsets, errs)]
+            page.append(f"| {float(wo):g} | {int(n)} x {int(n) * 5 // 8} | " + " | ".join(cells) + " |")
+    return page
 
 
 def fit_table(points, lo) -> str:
@@ -177,12 +265,17 @@ def main():
     page = ["# Where is the Wo = 8 grid limit?", "",
             "Command: `.venv/bin/python benchmarks/wo8_limit.py` (sweeps "
             + ", ".join(f"`{spec['name']}`" for spec in SWEEPS.values())
-            + ", jobs under `results/bench/<sweep>/`, cubes `results/bench/<sweep>.nc`). Peristalsis at Wo = 8, "
-            "the `standard` preset (the presets' box at shift_y 0, the 3-point kernel, dt auto) without beams "
+            + ", jobs under `results/bench/<sweep>/`, cubes `results/bench/<sweep>.nc`). Peristalsis at Wo = 8 "
+            "(at another Wo where a section says so), the `standard` preset (the presets' box at shift_y 0, the 3-point kernel, dt auto) without beams "
             "(`structure.k_beam: 0`) but in the last section, every wall moved out of the tube by "
             "`structure.wall_offset` cells. One thread per run."]
-    for part, title in (("proxy", "The first quarter period"), ("proxy-wo4", "The first quarter period at Wo = 4")):
-        page += proxy_section(part, title)
+    fits = {}
+    for wo, (cube, sweep) in proxy_cubes().items():
+        section, points = proxy_section(cube, sweep, "The first quarter period" + ("" if wo == WO else f" at Wo = {wo:g}"))
+        page += section
+        fits[wo] = (points, d_over_lx(cube))
+    fits = dict(sorted(fits.items()))
+    page += across_wo_section(fits) + coarse_section(fits)
     plain = cube_of(LADDERS["no-beams"])
     page += periods_section("Two periods, no beams", "full", {int(n): plain.sel(nx=n) for n in plain.nx.values},
                             "the ladder without beams (sweep `wo8-no-beams`, docs/wo8_ladder.md)")

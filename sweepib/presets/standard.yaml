@@ -28,6 +28,9 @@
 #   +26 % (with the SPEC's beams the ladder has no limit: their force at the
 #   cosine bump's edges grows with the grid);
 #   at Wo = 4 512 x 320 is 4.4 % below 384 x 240 (this box +12.7 % against it).
+#   Over the first quarter period the walls' first-order error is 1.5-2.1 h / d
+#   at Wo 0.3-2 and 10-12 h / d at Wo 4-8, and on this grid no
+#   structure.wall_offset from 0 to 0.75 h holds 5 % at Wo >= 4 (docs/wo8_limit.md).
 #   160 x 100 holds peristalsis at Wo <= 1 within 5 % at every placement but
 #   spans -14 ... +1 % at Wo 2-8 against 384 x 240 (-9 to -12 % in this box), so it was not
 #   adopted (its `make sweep-wo`: 18 min 19 s);
