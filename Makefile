@@ -103,7 +103,8 @@ bench-wo8-ladder: $(STAMP)
 ## peristalsis at Wo = 8 without beams, the walls moved out by 0, 0.37 and 0.77 h: the first quarter period on
 ## 256 x 160 to 1024 x 640, two periods at 0.77 h to 640 x 400, two with the SPEC's beams to 512 x 320, and the
 ## quarter period at Wo = 4, then at Wo 0.3, 1, 2 and 16 (384 x 240 to 768 x 480) and at every Wo on 128 x 80 to
-## 256 x 160 at offsets 0-0.75 h -> docs/wo8_limit.md (resumable; about 4 h 50 min of one core)
+## 256 x 160 at offsets 0-0.75 h, and two periods at Wo = 4 to 640 x 400 -> docs/wo8_limit.md (resumable; about
+## 6 h of one core)
 bench-wo8-limit: $(STAMP)
 	$(BIN)/python benchmarks/wo8_limit.py --jobs $(JOBS)
 

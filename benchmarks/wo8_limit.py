@@ -30,12 +30,17 @@ mechanism's; docs/wo8_ladder.md) but in the last part, grids n x 5n/8:
 - ``proxy-across-wo``: the same at the other Wo of `make sweep-wo`'s extremes
   and middle (0.3, 1, 2, 16): where does the first-order error appear?
   Sweep `wo-limit-proxy`.
+- ``full-wo4``: 2 periods at Wo = 4, offsets 0 and 0.77 h on 384 x 240 and
+  512 x 320, 0 on 640 x 400: does the second period fall as the first
+  quarter does?
+  Sweep `wo4-limit-offset`.
 - ``coarse-across-wo``: the same on the cheap grids (128 x 80 to 256 x 160)
   at offsets 0 to 0.75 h, against each Wo's limit from the fine grids: does
   an offset take out the first-order error where `standard` runs?
   Sweep `wo-limit-coarse`.
 
-    .venv/bin/python benchmarks/wo8_limit.py [--parts proxy full beams proxy-wo4 proxy-across-wo coarse-across-wo] [--jobs 2]
+    .venv/bin/python benchmarks/wo8_limit.py [--parts proxy full beams proxy-wo4 proxy-across-wo full-wo4
+    coarse-across-wo] [--jobs 2]
     .venv/bin/python benchmarks/wo8_limit.py --analyse-only
 
 Jobs under results/bench/<sweep>/ (resumable). Writes docs/wo8_limit.md
@@ -84,6 +89,9 @@ SWEEPS = {"proxy": _offsets("wo8-limit-proxy", PROXY_GRIDS, 0.25, OFFSETS),
 ACROSS_WO = (16.0, 2.0, 1.0, 0.3)
 SWEEPS["proxy-across-wo"] = _offsets("wo-limit-proxy", PROXY_GRIDS[1:5], 0.25, (0.0, 0.77), wo=None)
 SWEEPS["proxy-across-wo"]["grid"]["fluid.wo"] = list(ACROSS_WO)
+# two periods at Wo = 4, both offsets: does the second period fall as the first quarter does?
+SWEEPS["full-wo4"] = {**_offsets("wo4-limit-offset", FULL_GRIDS[:3], 2, (0.0, 0.77), wo=4.0),
+                      "exclude": [{"nx": 640, "wall_offset": 0.77}]}   # 640 x 400 at its points tests the fit
 # and on the cheap grids, every Wo, offsets from 0 to past the fits' B / a
 COARSE_GRIDS, COARSE_OFFSETS = (256, 192, 160, 128), (0.0, 0.25, 0.5, 0.75)
 SWEEPS["coarse-across-wo"] = _offsets("wo-limit-coarse", COARSE_GRIDS, 0.25, COARSE_OFFSETS, wo=None)
@@ -224,37 +232,45 @@ def fit_table(points, lo) -> str:
     return "\n".join(lines)
 
 
-def periods_section(title, part, plain, plain_name) -> list:
-    """A part's runs at offset 0.77 h period by period against the offset-0 runs ``plain`` ({nx: run}), and
-    the first-order fit of their first and second periods (given both offsets on 2 grids or more)."""
-    cube = cube_of(SWEEPS[part])
+def periods_section(title, cube, sweep, plain, plain_name) -> list:
+    """A sweep's runs at offset 0.77 h (``cube`` over nx) period by period against the offset-0 runs ``plain``
+    ({nx: run}), and the first-order fit of their first and second periods (given both offsets on 2 grids or
+    more)."""
     if cube is None:
         return []
     head = ("| grid | offset 0.77 h: per-period u/U | offset 0: per-period u/U | period 2, offset 0.77 against "
             "offset 0 | dt (s) | wall (s) |")
-    page = ["", f"## {title}", "", f"Sweep `{SWEEPS[part]['name']}` against {plain_name}:", "",
+    page = ["", f"## {title}", "", f"Sweep `{sweep}` against {plain_name}:", "",
             head, "|" + "---|" * (head.count("|") - 1)]
-    points, first = [], []
+    points, first, later = [], [], []
     for n in sorted(cube.nx.values):
         x, zero = cube.sel(nx=n).squeeze(), plain.get(int(n))
         p0 = pulses(zero.squeeze()) if zero is not None and ok(zero.squeeze()) else None
+        if p0 is not None:
+            points.append((int(n), 0.0, p0[1]))
+            first.append((int(n), 0.0, p0[0]))
+            if n >= PERIODS_FIT_FROM:
+                later.append(max((abs(v / p0[1] - 1) for v in p0[2:]), default=None))
         if not ok(x):
-            page.append(f"| {int(n)} x {int(n) * 5 // 8} | {x.status.values}: {x.reason.values} | | | | |")
+            page.append(f"| {int(n)} x {int(n) * 5 // 8} | {x.status.values}{': ' if x.reason.values else ''}"
+                        f"{x.reason.values} | {'–' if p0 is None else ', '.join(f'{v:.3f}' for v in p0)} | | | |")
             continue
         p = pulses(x)
-        points += [(int(n), 0.77, p[1])] + ([(int(n), 0.0, p0[1])] if p0 is not None else [])
-        first += [(int(n), 0.77, p[0])] + ([(int(n), 0.0, p0[0])] if p0 is not None else [])
+        points.append((int(n), 0.77, p[1]))
+        first.append((int(n), 0.77, p[0]))
         page.append(f"| {int(n)} x {int(n) * 5 // 8} | {', '.join(f'{v:.3f}' for v in p)} | "
                     f"{'–' if p0 is None else ', '.join(f'{v:.3f}' for v in p0)} | "
                     f"{'–' if p0 is None else against(p[1], p0[1])} | {float(x.dt):.3g} | {float(x.wall_time):.0f} |")
     lo = PERIODS_FIT_FROM
-    if len({n for n, o, _ in points if o == 0.0 and n >= lo}) < 2:
+    if any(len({n for n, o, _ in points if o == off and n >= lo}) < 2 for off in (0.0, 0.77)):
         return page
     L1, L2 = (first_order_fit(pts, lo, max(n for n, *_ in pts))[0] for pts in (first, points))
+    tail = (f"With periods 3 and 4 as period 2 (the offset-0 runs: within {max(later):.1%}), a 4-period "
+            f"u_mean's limit is (L1 + 3 L2) / 4 = {(L1 + 3 * L2) / 4:.3f} U."
+            if later and None not in later else f"A 2-period u_mean's limit is (L1 + L2) / 2 = {(L1 + L2) / 2:.3f} U.")
     return page + ["", "Of the second period:", "", fit_table(points, lo), "",
-                   f"The same fit of the first period over every grid from {lo} x {lo * 5 // 8}: L = {L1:.3f} U. With "
-                   "periods 3 and 4 as period 2 (the offset-0 runs: within 0.5 %), a 4-period u_mean's limit is "
-                   f"(L1 + 3 L2) / 4 = {(L1 + 3 * L2) / 4:.3f} U."]
+                   f"The same fit of the first period over every grid from {lo} x {lo * 5 // 8}: L = {L1:.3f} U. "
+                   + tail]
 
 
 def main():
@@ -266,7 +282,8 @@ def main():
             "Command: `.venv/bin/python benchmarks/wo8_limit.py` (sweeps "
             + ", ".join(f"`{spec['name']}`" for spec in SWEEPS.values())
             + ", jobs under `results/bench/<sweep>/`, cubes `results/bench/<sweep>.nc`). Peristalsis at Wo = 8 "
-            "(at another Wo where a section says so), the `standard` preset (the presets' box at shift_y 0, the 3-point kernel, dt auto) without beams "
+            "(at another Wo where a section says so), the `standard` preset (the presets' box at shift_y 0, the "
+            "3-point kernel, dt auto) without beams "
             "(`structure.k_beam: 0`) but in the last section, every wall moved out of the tube by "
             "`structure.wall_offset` cells. One thread per run."]
     fits = {}
@@ -277,9 +294,16 @@ def main():
     fits = dict(sorted(fits.items()))
     page += across_wo_section(fits) + coarse_section(fits)
     plain = cube_of(LADDERS["no-beams"])
-    page += periods_section("Two periods, no beams", "full", {int(n): plain.sel(nx=n) for n in plain.nx.values},
+    page += periods_section("Two periods, no beams", cube_of(SWEEPS["full"]), SWEEPS["full"]["name"],
+                            {int(n): plain.sel(nx=n) for n in plain.nx.values},
                             "the ladder without beams (sweep `wo8-no-beams`, docs/wo8_ladder.md)")
-    page += periods_section("Two periods, the SPEC's walls (with beams)", "beams", dict(central_runs()),
+    wo4 = cube_of(SWEEPS["full-wo4"])
+    if wo4 is not None:
+        page += periods_section("Two periods at Wo = 4, no beams", wo4.sel(wall_offset=[0.77]),
+                                SWEEPS["full-wo4"]["name"], {int(n): wo4.sel(nx=n, wall_offset=0.0) for n in wo4.nx.values},
+                                "the same sweep's walls at their points")
+    page += periods_section("Two periods, the SPEC's walls (with beams)", cube_of(SWEEPS["beams"]),
+                            SWEEPS["beams"]["name"], dict(central_runs()),
                             "the default ladder (docs/placement.md's own-box runs)")
     page += [""]
     write_page(ROOT / "docs" / "wo8_limit.md", "\n".join(page), MARKER)

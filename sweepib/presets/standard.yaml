@@ -27,7 +27,8 @@
 #   of the gap, docs/wo8_limit.md): this box is +51 % against it, 512 x 320
 #   +26 % (with the SPEC's beams the ladder has no limit: their force at the
 #   cosine bump's edges grows with the grid);
-#   at Wo = 4 512 x 320 is 4.4 % below 384 x 240 (this box +12.7 % against it).
+#   at Wo = 4 512 x 320 is 4.4 % below 384 x 240 (this box +12.7 % against it),
+#   and this box is +45 % against that Wo's limit without beams, about 2.42 U.
 #   Over the first quarter period the walls' first-order error is 1.5-2.1 h / d
 #   at Wo 0.3-2 and 10-12 h / d at Wo 4-8, and on this grid no
 #   structure.wall_offset from 0 to 0.75 h holds 5 % at Wo >= 4 (docs/wo8_limit.md).
