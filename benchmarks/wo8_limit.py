@@ -75,8 +75,11 @@ PERIODS_FIT_FROM = 384  # and the two-period runs' from this one
 
 
 def _offsets(name, grids, periods, offsets, extra=NO_BEAMS, wo=WO) -> dict:
-    spec = _sweep(name, "peristalsis", grids, wo, periods, extra)
-    return {**spec, "grid": {"grid.shift_y": [0.0], "structure.wall_offset": list(offsets)}}
+    """Peristalsis at ``offsets`` on ``grids``, at one Wo or (a tuple ``wo``) along a Wo axis."""
+    axis = isinstance(wo, tuple)
+    spec = _sweep(name, "peristalsis", grids, None if axis else wo, periods, extra)
+    return {**spec, "grid": {"grid.shift_y": [0.0], "structure.wall_offset": list(offsets),
+                             **({"fluid.wo": list(wo)} if axis else {})}}
 
 
 SWEEPS = {"proxy": _offsets("wo8-limit-proxy", PROXY_GRIDS, 0.25, OFFSETS),
@@ -87,15 +90,14 @@ SWEEPS = {"proxy": _offsets("wo8-limit-proxy", PROXY_GRIDS, 0.25, OFFSETS),
           "proxy-wo4": _offsets("wo4-limit-proxy", PROXY_GRIDS[1:5], 0.25, (0.0, 0.77), wo=4.0)}
 # and at the other Wo (one sweep, a Wo axis)
 ACROSS_WO = (16.0, 2.0, 1.0, 0.3)
-SWEEPS["proxy-across-wo"] = _offsets("wo-limit-proxy", PROXY_GRIDS[1:5], 0.25, (0.0, 0.77), wo=None)
-SWEEPS["proxy-across-wo"]["grid"]["fluid.wo"] = list(ACROSS_WO)
+SWEEPS["proxy-across-wo"] = _offsets("wo-limit-proxy", PROXY_GRIDS[1:5], 0.25, (0.0, 0.77), wo=ACROSS_WO)
 # two periods at Wo = 4, both offsets: does the second period fall as the first quarter does?
 SWEEPS["full-wo4"] = {**_offsets("wo4-limit-offset", FULL_GRIDS[:3], 2, (0.0, 0.77), wo=4.0),
                       "exclude": [{"nx": 640, "wall_offset": 0.77}]}   # 640 x 400 at its points tests the fit
 # and on the cheap grids, every Wo, offsets from 0 to past the fits' B / a
 COARSE_GRIDS, COARSE_OFFSETS = (256, 192, 160, 128), (0.0, 0.25, 0.5, 0.75)
-SWEEPS["coarse-across-wo"] = _offsets("wo-limit-coarse", COARSE_GRIDS, 0.25, COARSE_OFFSETS, wo=None)
-SWEEPS["coarse-across-wo"]["grid"]["fluid.wo"] = sorted(ACROSS_WO + (4.0, WO), reverse=True)
+SWEEPS["coarse-across-wo"] = _offsets("wo-limit-coarse", COARSE_GRIDS, 0.25, COARSE_OFFSETS,
+                                      wo=tuple(sorted(ACROSS_WO + (4.0, WO), reverse=True)))
 
 
 def cube_of(spec):
