@@ -165,8 +165,8 @@ def limits(fits) -> dict:
             if len({n for n, *_ in points if FIT_FROM <= n <= FINE_TOP}) >= 2}
 
 
-def across_wo_section(fits) -> list:
-    """One row per Wo of the first quarter's fit over FIT_FROM ... FINE_TOP (the grids every Wo has)."""
+def across_wo_section(fits, lims) -> list:
+    """One row per Wo of the first quarter's fit ``lims`` over FIT_FROM ... FINE_TOP (the grids every Wo has)."""
     hi = FINE_TOP
     page = ["", "## The first quarter period across Wo", "",
             f"Each Wo's fit over {FIT_FROM} x {FIT_FROM * 5 // 8} – {hi} x {hi * 5 // 8} (offsets 0 and 0.77 h; "
@@ -176,7 +176,7 @@ def across_wo_section(fits) -> list:
             f"| Wo | L (U) | B / a (h) | first-order error k (x h / d) | 5 %: cells across d, nx | largest residual "
             f"(U) | {hi} x {hi * 5 // 8}, offset 0, against L | offset 0.77 h against L |",
             "|---|---|---|---|---|---|---|---|"]
-    for wo, (L, B, a, resid) in limits(fits).items():
+    for wo, (L, B, a, resid) in lims.items():
         points, d_over_lx = fits[wo]
         k = B * d_over_lx / L
         at = {o: u for n, o, u in points if n == hi}
@@ -185,12 +185,11 @@ def across_wo_section(fits) -> list:
     return page
 
 
-def coarse_section(fits) -> list:
+def coarse_section(lims) -> list:
     """The cheap grids' first quarter at each offset against the fine grids' limit L of the same Wo."""
     cube = cube_of(SWEEPS["coarse-across-wo"])
     if cube is None:
         return []
-    lims = limits(fits)
     offsets = [float(o) for o in cube.wall_offset.values]
     page = ["", "## The cheap grids across Wo", "",
             f"u_section / U at t = T / 4 on the grids `standard` and its neighbours run (sweep "
@@ -294,7 +293,8 @@ def main():
         page += section
         fits[wo] = (points, d_over_lx(cube))
     fits = dict(sorted(fits.items()))
-    page += across_wo_section(fits) + coarse_section(fits)
+    lims = limits(fits)
+    page += across_wo_section(fits, lims) + coarse_section(lims)
     plain = cube_of(LADDERS["no-beams"])
     page += periods_section("Two periods, no beams", cube_of(SWEEPS["full"]), SWEEPS["full"]["name"],
                             {int(n): plain.sel(nx=n) for n in plain.nx.values},
