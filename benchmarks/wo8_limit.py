@@ -140,12 +140,13 @@ def proxy_rows(cube) -> tuple[list, list]:
 def proxy_cubes() -> dict:
     """The first quarter's runs by Wo, Wo = 8 first: {wo: (cube over nx x wall_offset, its sweep's name)}."""
     cubes = {}
-    for part, wo in (("proxy", WO), ("proxy-wo4", 4.0), ("proxy-across-wo", None)):
-        cube = cube_of(SWEEPS[part])
+    for part in ("proxy", "proxy-wo4", "proxy-across-wo"):
+        spec, cube = SWEEPS[part], cube_of(SWEEPS[part])
         if cube is None:
             continue
-        for w in ([wo] if wo is not None else cube.wo.values):
-            cubes[float(w)] = (cube if wo is not None else cube.sel(wo=w), SWEEPS[part]["name"])
+        wo = spec["set"].get("fluid.wo")      # one Wo, or a Wo axis
+        by_wo = {wo: cube} if wo is not None else {w: cube.sel(wo=w) for w in cube.wo.values}
+        cubes.update({float(w): (c, spec["name"]) for w, c in by_wo.items()})
     return dict(sorted(cubes.items(), key=lambda kv: (kv[0] != WO, kv[0])))
 
 
@@ -177,10 +178,10 @@ def across_wo_section(fits, lims) -> list:
             f"(U) | {hi} x {hi * 5 // 8}, offset 0, against L | offset 0.77 h against L |",
             "|---|---|---|---|---|---|---|---|"]
     for wo, (L, B, a, resid) in lims.items():
-        points, d_over_lx = fits[wo]
-        k = B * d_over_lx / L
+        points, per_nx = fits[wo]
+        k = B * per_nx / L
         at = {o: u for n, o, u in points if n == hi}
-        page.append(f"| {wo:g} | {L:.3f} | {B / a:.2f} | {k:.1f} | {20 * k:.0f}, {20 * k / d_over_lx:.0f} | "
+        page.append(f"| {wo:g} | {L:.3f} | {B / a:.2f} | {k:.1f} | {20 * k:.0f}, {20 * k / per_nx:.0f} | "
                     f"{resid:.3f} | " + " | ".join(against(at[o], L) if o in at else "–" for o in (0.0, 0.77)) + " |")
     return page
 
