@@ -56,10 +56,13 @@ bench-stability: $(STAMP)
 	$(BIN)/python benchmarks/stability_steep.py
 
 ## one step against the FFT floor and a NumPy step, 128-600^2, 1 and 2 threads -> docs/performance.md;
-## a stage with the Fourier solve fused into FFTW's 1D passes against the solver's own -> docs/fused_solve.md
+## a stage with the Fourier solve fused into FFTW's 1D passes against the solver's own -> docs/fused_solve.md;
+## the step under FFTW_ESTIMATE against FFTW_MEASURE, and whether each gives the same bits in fresh processes
+## -> docs/planner.md
 bench-step: $(STAMP)
 	$(BIN)/python benchmarks/step_cost.py
 	$(BIN)/python benchmarks/fused_solve.py
+	$(BIN)/python benchmarks/planner.py
 
 ## run time against error: grid/dt ladders, Wo extremes, skips -> docs/accuracy.md, docs/skips.md (resumable)
 bench-accuracy: $(STAMP)

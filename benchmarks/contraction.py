@@ -36,7 +36,7 @@ sys.path.insert(0, str(ROOT))
 from sweepib import io, load_scene  # noqa: E402
 from sweepib.mechanisms.neuromechanical import k_muscle_auto  # noqa: E402
 from sweepib.sweep import gather, run_sweep  # noqa: E402
-from pages import CROPPED_LY, fmt, write_page  # noqa: E402
+from pages import CROPPED_LY, MEASURED_PLANS, fmt, write_page  # noqa: E402
 
 OUT = ROOT / "results" / "bench"
 SCENE = str(ROOT / "sweeps" / "scenes" / "neuromechanical.yaml")
@@ -60,7 +60,7 @@ def sweep(name="contraction-grid", points=POINTS, periods=2, wo=1.0, cropped=Fal
     extra = {"grid.ly": CROPPED_LY} if cropped else {}
     return {"name": name, "scenes": {"mechanism": {"neuromechanical": SCENE}}, "preset": "none",
             "set": {"outputs.boundary": False, "fluid.wo": wo, "time.periods": periods,
-                    "solver.coupling": "divergence_free", **extra},
+                    "solver.coupling": "divergence_free", **MEASURED_PLANS, **extra},
             "grid": {"mechanism.k_muscle": ks},
             "zip": [{"grid.nx": list(points), "grid.ny": [n * 5 // 8 if cropped else n for n in points]}],
             "exclude": only(ks, points)}
@@ -270,7 +270,7 @@ def sweep_wo() -> dict:
     ks = sorted({LADDER_K, *AT_TARGET.values()})
     return {"name": "contraction-wo", "scenes": {"mechanism": {"neuromechanical": SCENE}}, "preset": "none",
             "set": {"outputs.boundary": False, "time.periods": 4, "grid.ly": CROPPED_LY,
-                    "solver.coupling": "divergence_free"},
+                    "solver.coupling": "divergence_free", **MEASURED_PLANS},
             "grid": {"fluid.wo": list(WO_EXTREMES), "mechanism.k_muscle": ks},
             "zip": [{"grid.nx": list(AT_TARGET), "grid.ny": [n * 5 // 8 for n in AT_TARGET]}],
             "exclude": only(ks, {n: (LADDER_K, k) for n, k in AT_TARGET.items()})}

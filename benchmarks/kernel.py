@@ -46,7 +46,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 from sweepib import io  # noqa: E402
 from sweepib.stability import KERNEL_WEIGHT  # noqa: E402
 from sweepib.sweep import rehash, run_sweep  # noqa: E402
-from pages import CROPPED_LY, fmt, kept_cube, parts_parser, write_page  # noqa: E402
+from pages import CROPPED_LY, MEASURED_PLANS, fmt, kept_cube, parts_parser, write_page  # noqa: E402
 
 OUT = ROOT / "results" / "bench"
 MARKER = "<!-- kernel-tables:end -->"
@@ -63,7 +63,7 @@ def _sweep(name, mech, grids, periods=2, wo=None, **more) -> dict:
     return {"name": name, "preset": "none",
             "scenes": {"mechanism": {mech: str(ROOT / "sweeps" / "scenes" / f"{mech}.yaml")}},
             "set": {"outputs.boundary": False, "time.periods": periods, "grid.ly": CROPPED_LY,
-                    "solver.coupling": "delta", **({"fluid.wo": wo} if wo else {})},
+                    "solver.coupling": "delta", **MEASURED_PLANS, **({"fluid.wo": wo} if wo else {})},
             "grid": {"solver.delta_kernel": list(KERNELS), **({} if wo else {"fluid.wo": sorted(REFERENCES)})},
             "zip": [{"grid.nx": list(grids), "grid.ny": [n * 5 // 8 for n in grids]}], **more}
 

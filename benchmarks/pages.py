@@ -4,6 +4,9 @@ import math
 from pathlib import Path
 
 CROPPED_LY = 3.125e-4   # the presets' box, 5e-4 x 3.125e-4 m (grid.ny = 5/8 grid.nx, same h)
+# the FFT plans the kept runs were made with: FFTW_MEASURE, the default until 2026-12-21 (docs/planner.md); set in
+# every benchmark sweep of sweeps/scenes/ (benchmarks/scenes/ sets it itself) so that its jobs keep their identity
+MEASURED_PLANS = {"solver.fft_planner": "FFTW_MEASURE"}
 
 
 def write_page(page: Path, tables: str, marker: str) -> None:

@@ -74,7 +74,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from sweepib import io  # noqa: E402
 from sweepib.sweep import run_sweep  # noqa: E402
-from pages import fmt, kept_cube, parts_parser, write_page  # noqa: E402
+from pages import MEASURED_PLANS, fmt, kept_cube, parts_parser, write_page  # noqa: E402
 from contraction import REFERENCE as REFERENCE_600  # noqa: E402  (neuromechanical 600^2, 2 periods, full box)
 from kernel import REFERENCES, SETTLED_FROM  # noqa: E402  (Wo 16: the mean of periods 3-8, as kernel.md's)
 
@@ -89,7 +89,8 @@ def _sweep(name, mechs, grids, wo, periods, extra=None) -> dict:
     return {"name": name, "preset": "standard",
             "scenes": {"mechanism": {m: str(ROOT / "sweeps" / "scenes" / f"{m}.yaml")
                                      for m in ((mechs,) if isinstance(mechs, str) else mechs)}},
-            "set": {"outputs.boundary": False, "time.periods": periods, **({"fluid.wo": wo} if wo else {}),
+            "set": {"outputs.boundary": False, "time.periods": periods, **MEASURED_PLANS,
+                    **({"fluid.wo": wo} if wo else {}),
                     **(extra or {})},
             "grid": {"grid.shift_y": list(SHIFTS)},
             "zip": [{"grid.nx": list(grids), "grid.ny": [n * 5 // 8 for n in grids]}]}

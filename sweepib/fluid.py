@@ -101,7 +101,7 @@ class FluidSolver:
     """
 
     def __init__(self, grid: Grid, rho: float, mu: float, advection: bool = True,
-                 threads: int = 1, planner: str = "FFTW_MEASURE", coupling: str = "delta",
+                 threads: int = 1, planner: str = "FFTW_ESTIMATE", coupling: str = "delta",
                  advection_form: str = "skew"):
         self.grid, self.rho, self.mu, self.advection = grid, rho, mu, advection
         ny, nx = grid.shape
