@@ -11,7 +11,7 @@ JOBS   ?= 2
 BACKEND ?= loky
 SCHEDULER ?=
 
-.PHONY: all run test sweep-wo sweep-freq report bench bench-stability bench-step bench-accuracy bench-settling bench-coupling bench-contraction bench-wall-offset bench-kernel bench-placement bench-wo8-ladder bench-wo8-limit calibrate clean-venv
+.PHONY: all run test sweep-wo sweep-freq report bench bench-stability bench-step bench-accuracy bench-settling bench-coupling bench-contraction bench-wall-offset bench-kernel bench-placement bench-wo8-ladder bench-wo8-limit bench-goal calibrate clean-venv
 
 all: run
 
@@ -43,7 +43,7 @@ report: $(STAMP)
 	$(BIN)/sweepib report --preset $(PRESET) --jobs $(JOBS) --backend $(BACKEND) $(if $(SCHEDULER),--scheduler $(SCHEDULER))
 
 ## benchmarks (tables in docs/, data in results/bench/)
-bench: bench-stability bench-step bench-accuracy bench-settling bench-coupling bench-contraction bench-wall-offset bench-kernel bench-placement bench-wo8-ladder bench-wo8-limit
+bench: bench-stability bench-step bench-accuracy bench-settling bench-coupling bench-contraction bench-wall-offset bench-kernel bench-placement bench-wo8-ladder bench-wo8-limit bench-goal
 
 ## largest stable dt map, fitted law, dt: auto and divergence checks -> docs/stability.md,
 ## long runs where beams set the step -> docs/stability_long.md, and the map again with the
@@ -110,6 +110,12 @@ bench-wo8-ladder: $(STAMP)
 ## 6 h of one core)
 bench-wo8-limit: $(STAMP)
 	$(BIN)/python benchmarks/wo8_limit.py --jobs $(JOBS)
+
+## the goal: `make sweep-wo` at standard timed in a fresh clone of HEAD, each u_mean against the finest kept
+## run of its scene, and the same sweep under FFTW_MEASURE plans -> docs/goal.md (about 18 min on both
+## cores: a timing, run it alone)
+bench-goal: $(STAMP)
+	$(BIN)/python benchmarks/goal.py
 
 ## neuromechanical muscle calibration at Wo = 1, 1 Hz -> docs/calibration.md
 calibrate: $(STAMP)

@@ -10,7 +10,11 @@
 # (docs/kernel.md). Neuromechanical runs use the divergence-free coupling
 # (set in sweeps/scenes/neuromechanical.yaml), whose Peskin kernel the key
 # does not change.
-# This does NOT meet a 5 % u_mean budget everywhere. Measured u_mean error,
+# This does NOT meet a 5 % u_mean budget everywhere. `make bench-goal` measures it in one command
+# (docs/goal.md, 2026-12-21): `make sweep-wo` 8.6 min; 4 of 21 cells within 5 % of a converged
+# reference, 12 outside, 5 without one; roundoff alone (other FFT plans) moves neuromechanical
+# pumping at Wo = 2 by 34 %, where one beat nearly closes the heart. The errors below were
+# measured under FFTW_MEASURE, the default until then (docs/planner.md). Measured u_mean error,
 # 2-period runs from rest against the finest grid of each ladder:
 # - where the loop sits in its cells (the 3-point kernel's doing: the cosine
 #   kernel's band is 1.6 %, at +36 %) moves peristalsis here by 23 % (Wo = 1),

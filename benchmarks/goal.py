@@ -1,0 +1,264 @@
+"""The issue's goal, measured in one command: `make sweep-wo` at `standard`, timed from a fresh clone,
+and each of its u_mean against the finest kept run of the same scene.
+
+The run clones the repository's HEAD (what has landed, not the work tree)
+into a temporary folder, times `make venv` (the package and its
+dependencies; pip's wheel cache is not cleared) and then `make sweep-wo`
+(3 mechanisms x 7 Wo, 2 jobs at a time, every job run afresh with an empty
+numba cache), and keeps the sweep's cube as results/bench/goal-wo.nc with
+the times, the commit and the load average before it as attributes (part
+``timing``, about 9 minutes on this 2-core machine: a timing, run it
+alone). Part ``roundoff`` runs the same sweep with FFTW's measured plans
+instead of the default estimated ones (sweep `goal-roundoff`, another 9
+minutes): the same arithmetic in another order (measured plans differ from
+process to process, docs/planner.md), so what moves is roundoff, grown by
+the flow.
+
+The page compares every cell of that cube with the finest run kept in
+results/ for the same mechanism and Wo as `standard` runs it (kernel,
+coupling, beams), over the same periods where that run has 4 and over the
+first two otherwise (a 2-period reference is compared with the mean of the
+cube's first two periods). A cell is within the goal when it is within 5 %
+of max(|reference|, 0.1 U): impedance pumps almost no net flow, and a
+per cent of nothing is no measure. A reference that is itself not converged
+is named so, with the page that shows it, and its cell makes no claim, but
+where the reference falls with the grid and `standard` lies above it: a
+miss there only widens with refinement.
+
+    .venv/bin/python benchmarks/goal.py [--parts timing roundoff] [--jobs 2]   # about 18 min, alone
+    .venv/bin/python benchmarks/goal.py --analyse-only
+
+Writes docs/goal.md (tables above the marker), results/bench/goal-wo.nc and
+results/bench/goal-roundoff.nc.
+"""
+from __future__ import annotations
+
+import os
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from datetime import datetime, timezone
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+from sweepib import io  # noqa: E402
+from sweepib.sweep import run_sweep  # noqa: E402
+from pages import fmt, kept_cube, parts_parser, write_page  # noqa: E402
+from contraction import REFERENCE as NEURO_600  # noqa: E402  (neuromechanical 600^2, k_muscle auto, 2 periods)
+from kernel import REFERENCES as PERI_600  # noqa: E402  (peristalsis 600^2 u_mean, 2 periods)
+
+OUT = ROOT / "results" / "bench"
+CUBE = OUT / "goal-wo.nc"
+MARKER = "<!-- goal-tables:end -->"
+BUDGET_MIN = 20.0       # the goal: `make sweep-wo` within 20 minutes ...
+BUDGET_ERR = 0.05       # ... with every u_mean within 5 % of the reference
+SMALL_FLOW = 0.1        # u/U: below it the 5 % are taken of this (impedance's near-zero net flow)
+
+
+def timed(cmd, cwd) -> tuple[float, float]:
+    """Run ``cmd`` in ``cwd``; its wall and CPU seconds (children included). A failure stops the benchmark."""
+    cpu0, t0 = resource.getrusage(resource.RUSAGE_CHILDREN), time.monotonic()
+    run = subprocess.run(cmd, cwd=cwd)
+    wall, cpu1 = time.monotonic() - t0, resource.getrusage(resource.RUSAGE_CHILDREN)
+    if run.returncode != 0:
+        sys.exit(f"goal: {' '.join(cmd)} failed with exit status {run.returncode}")
+    return wall, (cpu1.ru_utime + cpu1.ru_stime) - (cpu0.ru_utime + cpu0.ru_stime)
+
+
+def run(jobs: int) -> None:
+    """Clone HEAD, time `make venv` and `make sweep-wo` there, keep the cube with the times."""
+    commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True,
+                            check=True).stdout.strip()
+    load = os.getloadavg()[0]
+    started = datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    with tempfile.TemporaryDirectory(prefix="sweepib-goal-") as tmp:
+        clone = Path(tmp) / "sweepib"
+        subprocess.run(["git", "clone", "-q", str(ROOT), str(clone)], check=True)
+        env_wall, _ = timed(["make", "venv"], clone)
+        wall, cpu = timed(["make", "sweep-wo", "PRESET=standard", f"JOBS={jobs}"], clone)
+        cube = io.read(clone / "results" / "wo.nc").load()
+    cube.attrs.update(goal_commit=commit, goal_jobs=jobs, goal_started=started, goal_load_before=round(load, 2),
+                      goal_venv_wall_s=round(env_wall, 1), goal_sweep_wall_s=round(wall, 1),
+                      goal_sweep_cpu_s=round(cpu, 1))
+    io.write(cube, CUBE)
+
+
+# The finest kept run of each cell's scene as `standard` runs it: {(mechanism, Wo): (where, periods, label, note,
+# claim)}. ``where`` is a cube under results/bench/ and the selection of one run in it, a run file, or a number a
+# benchmark keeps (peristalsis at 600^2 under the cosine kernel, which converges to the 3-point kernel's limit:
+# docs/wall_offset.md). ``claim`` says what the comparison can decide: BOTH where the reference is converged,
+# MISS where it is not but falls with the grid (a miss from above only grows), NONE else.
+BOTH, MISS, NONE = "both", "miss", "none"
+MID_REF, MID_512 = "placement-mid-ref.nc", "placement-mid-512.nc"
+FALLING = ("still falling, away from `standard` ({} below 384 x 240 over placements); without the walls' beams "
+           "the wave's limit is about {} U (docs/wo8_limit.md)")
+SCATTER = "no finer grid; beats scatter by up to ±30 % about a 4-period mean (docs/placement.md)"
+REFS = {
+    ("peristalsis", 0.3): (PERI_600[0.3][0], 2, "600², full box", "", BOTH),
+    ("peristalsis", 0.5): ((MID_REF, {"mechanism": "peristalsis", "wo": 0.5}), 4, "384 x 240", "", BOTH),
+    ("peristalsis", 1.0): (PERI_600[1.0][0], 2, "600², full box", "", BOTH),
+    ("peristalsis", 2.0): ((MID_512, {"mechanism": "peristalsis", "wo": 2.0}), 4, "512 x 320", "", BOTH),
+    ("peristalsis", 4.0): (("placement-wo4-512.nc", {"mechanism": "peristalsis", "wo": 4.0}), 4, "512 x 320",
+                           FALLING.format("4.4 %", "2.42"), MISS),
+    ("peristalsis", 8.0): ((MID_512, {"mechanism": "peristalsis", "wo": 8.0}), 4, "512 x 320",
+                           FALLING.format("8.3 %", "2.54"), MISS),
+    ("peristalsis", 16.0): (PERI_600[16.0][0], 2, "600², full box", "2 periods are a start-up here; the settled "
+                            "flow has no converged grid (docs/kernel.md)", BOTH),
+    ("impedance", 0.3): (None, 2, "none kept", "no run finer than 128 x 80 kept; at Wo ≤ 1 every grid kept pumps "
+                         "within 0.005 U of zero (docs/placement.md)", NONE),
+    ("impedance", 0.5): (("placement-mid-others.nc", {"mechanism": "impedance", "wo": 0.5, "nx": 256,
+                                                      "shift_y": 0.0}), 4, "256 x 160", "", BOTH),
+    ("impedance", 1.0): (("kernel-impedance.nc", {"delta_kernel": "three_point", "wo": 1.0, "nx": 256}), 2,
+                         "256 x 160", "", BOTH),
+    ("impedance", 2.0): ((MID_REF, {"mechanism": "impedance", "wo": 2.0}), 4, "384 x 240", "", BOTH),
+    ("impedance", 4.0): ((MID_REF, {"mechanism": "impedance", "wo": 4.0}), 4, "384 x 240", "", BOTH),
+    ("impedance", 8.0): ((MID_REF, {"mechanism": "impedance", "wo": 8.0}), 4, "384 x 240", "", BOTH),
+    ("impedance", 16.0): (("kernel-impedance.nc", {"delta_kernel": "three_point", "wo": 16.0, "nx": 256}), 2,
+                          "256 x 160", "", BOTH),
+    ("neuromechanical", 0.3): (("contraction-law-wo03.nc", {"nx": 512}), 2, "512 x 320",
+                               "its contraction (0.50-0.52) still falls with the grid (docs/contraction.md)", NONE),
+    ("neuromechanical", 0.5): ((MID_REF, {"mechanism": "neuromechanical", "wo": 0.5}), 4, "384 x 240", "", BOTH),
+    ("neuromechanical", 1.0): (NEURO_600, 2, "600², full box", "", BOTH),
+    ("neuromechanical", 2.0): ((MID_512, {"mechanism": "neuromechanical", "wo": 2.0}), 4, "512 x 320", "", BOTH),
+    ("neuromechanical", 4.0): ((MID_REF, {"mechanism": "neuromechanical", "wo": 4.0}), 4, "384 x 240", SCATTER, NONE),
+    ("neuromechanical", 8.0): ((MID_REF, {"mechanism": "neuromechanical", "wo": 8.0}), 4, "384 x 240", SCATTER, NONE),
+    ("neuromechanical", 16.0): (None, 4, "none kept", "the flow scatters by ±15 % per beat (docs/coupling.md)", NONE),
+}
+
+MID_WO = (0.5, 2.0, 4.0, 8.0)
+# `standard`'s grid with the box moved by fractions of a cell (grid.shift_y, docs/placement.md): {cell: (cube, sel)}
+PLACED = {("peristalsis", 0.3): ("placement-wo03.nc", {"nx": 128}),
+          ("peristalsis", 1.0): ("placement-wo1.nc", {"nx": 128}),
+          ("peristalsis", 16.0): ("placement-wo16.nc", {"nx": 128}),
+          ("neuromechanical", 1.0): ("placement-neuromechanical.nc", {"nx": 128}),
+          **{("peristalsis", wo): ("placement-mid.nc", {"nx": 128, "wo": wo}) for wo in MID_WO},
+          **{(m, wo): ("placement-mid-others.nc", {"mechanism": m, "nx": 128, "wo": wo})
+             for m in ("impedance", "neuromechanical") for wo in MID_WO}}
+
+
+def reference_flow(where) -> float:
+    """u_mean of a reference: a kept number, a run file, or one run of a kept cube."""
+    if where is None:
+        return np.nan
+    if isinstance(where, float):
+        return where
+    if isinstance(where, Path):
+        return float(io.read(where).u_mean)
+    cube, sel = where
+    return float(io.read(OUT / cube).sel(**sel).u_mean.squeeze())
+
+
+def compared(run, periods: int) -> float:
+    """``run``'s u/U over its first ``periods`` periods (all of them: its u_mean)."""
+    pulses = run.u_pulse.values[np.isfinite(run.u_pulse.values)]
+    return float(run.u_mean) if periods >= len(pulses) else float(pulses[:periods].mean())
+
+
+def error_cell(u, ref) -> tuple[str, bool]:
+    """The error as a cell (per cent, or U where the flow is small) and whether it is within the goal."""
+    if not np.isfinite(u) or not np.isfinite(ref):
+        return "–", False
+    scale = max(abs(ref), SMALL_FLOW)
+    text = f"{100 * (u - ref) / ref:+.1f} %" if abs(ref) >= SMALL_FLOW else f"{u - ref:+.4f} U"
+    return text, abs(u - ref) <= BUDGET_ERR * scale
+
+
+def placements_cell(cell, periods, ref) -> str:
+    """The error's range over the placements of `standard`'s grid kept for ``cell``, and how many."""
+    if cell not in PLACED or not np.isfinite(ref):
+        return "–"
+    cube, sel = PLACED[cell]
+    runs = io.read(OUT / cube).sel(**sel).squeeze()
+    us = [compared(runs.sel(shift_y=y), periods) for y in runs.shift_y.values
+          if str(runs.sel(shift_y=y).status.values) == "ok"]
+    lo, hi = error_cell(min(us), ref)[0], error_cell(max(us), ref)[0]
+    return f"{lo.rsplit(' ', 1)[0]} … {hi} ({len(us)})"
+
+
+def plans_cell(u, u0) -> str:
+    """How far ``u`` is from ``u0`` (per cent, or U where the flow is small), to two digits however small."""
+    return f"{100 * (u - u0) / u0:+.2g} %" if abs(u0) >= SMALL_FLOW else f"{u - u0:+.1e} U"
+
+
+def analyse(cube, roundoff) -> str:
+    """The page's tables: the goal run's time, then each cell against its reference and against the same run
+    under other FFT plans (``roundoff``)."""
+    a = cube.attrs
+    ok = int((cube.status == "ok").sum())
+    wall, cpu = a["goal_sweep_wall_s"], a["goal_sweep_cpu_s"]
+    page = ["# The goal: `make sweep-wo` at `standard` in 20 minutes, every u_mean within 5 %", "",
+            "Command: `.venv/bin/python benchmarks/goal.py` (`make bench-goal`; the method is in its docstring). "
+            "Cube: `results/bench/goal-wo.nc`.", "",
+            "## Time", "",
+            f"Commit {a['goal_commit'][:7]}, started {a['goal_started']}, load average {a['goal_load_before']} "
+            "before it, in a fresh clone:", "",
+            "| step | wall | CPU | within 20 min |", "|---|---|---|---|",
+            f"| `make venv` | {a['goal_venv_wall_s'] / 60:.1f} min | – | – |",
+            f"| `make sweep-wo` ({ok} of {cube.status.size} jobs ok, {a['goal_jobs']} at a time) | "
+            f"{wall / 60:.1f} min | {cpu / 60:.1f} min | "
+            f"{'yes' if wall <= 60 * BUDGET_MIN and ok == cube.status.size else 'no'} |", "",
+            "## Accuracy", "",
+            "Each cell against the finest run kept for its scene as `standard` runs it (the same box unless "
+            "the reference says full box; 2-period references against the cube's first two periods). Within "
+            f"the goal: |u_mean − reference| ≤ {100 * BUDGET_ERR:g} % of max(|reference|, {SMALL_FLOW:g} U).", "",
+            "The last column is the same run under FFTW's measured plans instead of the default estimated ones "
+            "(sweep `goal-roundoff`, the same periods compared; measured plans differ from process to process, "
+            "docs/planner.md): a difference of roundoff alone, grown by the flow.", "",
+            "`over placements` is the error's range over the runs of the same grid with the box moved by "
+            "fractions of a cell (`grid.shift_y`, docs/placement.md; how many in brackets): within one sweep "
+            "all runs share a placement, so this range, not the one cell, is `standard`'s error at that Wo.", "",
+            "| mechanism | Wo | `standard` u/U | periods compared | reference | its u/U | error | within 5 % | "
+            "over placements | about the reference | other FFT plans |", "|" + "---|" * 11]
+    counts = {"yes": 0, "no": 0, "no claim": 0}
+    for mech in cube.mechanism.values:
+        for wo in cube.wo.values:
+            cell = (str(mech), float(wo))
+            where, periods, label, note, claim = REFS[cell]
+            run = cube.sel(mechanism=mech, wo=wo)
+            u, ref = compared(run, periods), reference_flow(where)
+            text, within = error_cell(u, ref)
+            other = roundoff.sel(mechanism=mech, wo=wo)
+            moved = plans_cell(compared(other, periods), u) if str(other.status.values) == "ok" else "–"
+            sure_miss = claim == MISS and not within and u > ref   # above a reference that falls further
+            verdict = ("yes" if within else "no") if claim == BOTH or sure_miss else "no claim"
+            counts[verdict] += 1
+            page.append(f"| {mech} | {wo:g} | {fmt(u, '{:.4f}')} | {periods} | {label} | {fmt(ref, '{:.4f}')} | "
+                        f"{text} | {verdict} | {placements_cell(cell, periods, ref)} | {note or '–'} | {moved} |")
+    page += ["", f"Within 5 %: {counts['yes']} of {cube.status.size} cells; outside: {counts['no']}; no claim "
+             f"(the reference has not converged): {counts['no claim']}.", ""]
+    return "\n".join(page)
+
+
+def roundoff_sweep() -> dict:
+    """`make sweep-wo`'s sweep as it is, with FFTW's measured plans instead of the default estimated ones:
+    the same arithmetic in another order, so its runs differ from the goal's by roundoff alone."""
+    spec = yaml.safe_load((ROOT / "sweeps" / "wo.yaml").read_text())
+    spec["scenes"] = {m: str(ROOT / "sweeps" / path) for m, path in spec["scenes"]["mechanism"].items()}
+    return {**spec, "name": "goal-roundoff", "scenes": {"mechanism": spec["scenes"]},
+            "set": {**spec["set"], "solver.fft_planner": "FFTW_MEASURE"}}
+
+
+PARTS = ("timing", "roundoff")
+
+
+def main():
+    args = parts_parser(__doc__, PARTS).parse_args()
+    if not args.analyse_only and "timing" in args.parts:
+        run(args.jobs)
+    if not args.analyse_only and "roundoff" in args.parts:
+        run_sweep(roundoff_sweep(), results=OUT, n_jobs=args.jobs)
+    page = analyse(io.read(CUBE), io.read(kept_cube(roundoff_sweep(), OUT)))
+    write_page(ROOT / "docs" / "goal.md", page, MARKER)
+    print(page)
+
+
+if __name__ == "__main__":
+    main()
