@@ -25,11 +25,17 @@ is named so, with the page that shows it, and its cell makes no claim, but
 where the reference falls with the grid and `standard` lies above it: a
 miss there only widens with refinement.
 
-    .venv/bin/python benchmarks/goal.py [--parts timing roundoff] [--jobs 2]   # about 18 min, alone
+    .venv/bin/python benchmarks/goal.py [--parts timing roundoff ensemble] [--jobs 2]   # about 35 min, alone
     .venv/bin/python benchmarks/goal.py --analyse-only
 
-Writes docs/goal.md (tables above the marker), results/bench/goal-wo.nc and
-results/bench/goal-roundoff.nc.
+Part ``ensemble`` (sweep `goal-ensemble`, about 16 minutes) reruns
+neuromechanical pumping at Wo 2 and 8 with the fluid's density times
+1 + eps for a few eps of 1e-10, on `standard`'s grid and at Wo 2 one grid
+finer: how far a perturbation far below any error of the model moves the
+4-period mean, and whether refinement calms it.
+
+Writes docs/goal.md (tables above the marker), results/bench/goal-wo.nc,
+results/bench/goal-roundoff.nc and results/bench/goal-ensemble.nc.
 """
 from __future__ import annotations
 
@@ -246,7 +252,42 @@ def roundoff_sweep() -> dict:
             "set": {**spec["set"], "solver.fft_planner": "FFTW_MEASURE"}}
 
 
-PARTS = ("timing", "roundoff")
+# the fluid's density times 1 + eps: a perturbation far below any error of the model or the grid, which the
+# beats of neuromechanical pumping may still grow. Wo 2 and 8, where other FFT plans moved it; Wo 2 also one grid
+# finer, to see whether refinement calms it
+ENSEMBLE_EPS = (0.0, 1e-10, 2e-10, 3e-10)
+RHO = 1025.0   # sweeps/scenes/base.yaml
+
+
+def ensemble_sweep() -> dict:
+    scene = str(ROOT / "sweeps" / "scenes" / "neuromechanical.yaml")
+    return {"name": "goal-ensemble", "scenes": {"mechanism": {"neuromechanical": scene}}, "preset": "standard",
+            "set": {"time.frequency": 1.0},
+            "grid": {"fluid.wo": [2.0, 8.0], "fluid.rho": [RHO * (1 + e) for e in ENSEMBLE_EPS]},
+            "zip": [{"grid.nx": [128, 256], "grid.ny": [80, 160]}],
+            "exclude": [{"fluid.wo": 8.0, "grid.nx": 256}]}
+
+
+def ensemble_table(cube) -> list[str]:
+    """Per Wo and grid: each member's 4-period mean, their spread, and each member's largest beat contraction."""
+    page = ["", "## Perturbed runs: neuromechanical pumping, the fluid's density times 1 + ε", "",
+            f"ε = {', '.join(f'{e:g}' for e in ENSEMBLE_EPS)} (sweep `goal-ensemble`, `standard` otherwise; "
+            "128 x 80 is `standard`'s grid, ε = 0 its run). The spread is (max − min) / mean of the 4-period "
+            "means.", "",
+            "| Wo | grid | 4-period u/U, by ε | spread | largest beat contraction, by ε |", "|---|---|---|---|---|"]
+    for wo in cube.wo.values:
+        for nx in cube.nx.values:
+            runs = cube.sel(wo=wo, nx=nx).squeeze()
+            if not (runs.status == "ok").any():
+                continue
+            u, c = runs.u_mean.values, np.nanmax(runs.contraction_pulse.values, axis=-1)
+            page.append(f"| {wo:g} | {nx} x {int(runs.ny)} | {', '.join(f'{x:.3f}' for x in u)} | "
+                        f"{100 * (np.nanmax(u) - np.nanmin(u)) / np.nanmean(u):.1f} % | "
+                        f"{', '.join(f'{x:.2f}' for x in c)} |")
+    return page
+
+
+PARTS = ("timing", "roundoff", "ensemble")
 
 
 def main():
@@ -255,7 +296,12 @@ def main():
         run(args.jobs)
     if not args.analyse_only and "roundoff" in args.parts:
         run_sweep(roundoff_sweep(), results=OUT, n_jobs=args.jobs)
+    if not args.analyse_only and "ensemble" in args.parts:
+        run_sweep(ensemble_sweep(), results=OUT, n_jobs=args.jobs)
     page = analyse(io.read(CUBE), io.read(kept_cube(roundoff_sweep(), OUT)))
+    ensemble = kept_cube(ensemble_sweep(), OUT)
+    if ensemble.exists():
+        page += "\n".join(ensemble_table(io.read(ensemble)) + [""])
     write_page(ROOT / "docs" / "goal.md", page, MARKER)
     print(page)
 
