@@ -112,8 +112,8 @@ bench-wo8-limit: $(STAMP)
 	$(BIN)/python benchmarks/wo8_limit.py --jobs $(JOBS)
 
 ## the goal: `make sweep-wo` at standard timed in a fresh clone of HEAD, each u_mean against the finest kept
-## run of its scene, and the same sweep under FFTW_MEASURE plans -> docs/goal.md (about 18 min on both
-## cores: a timing, run it alone)
+## run of its scene, the same sweep under FFTW_MEASURE plans, and neuromechanical runs perturbed by 1e-10
+## -> docs/goal.md (about 45 min on both cores: a timing, run it alone)
 bench-goal: $(STAMP)
 	$(BIN)/python benchmarks/goal.py
 

@@ -25,13 +25,12 @@ is named so, with the page that shows it, and its cell makes no claim, but
 where the reference falls with the grid and `standard` lies above it: a
 miss there only widens with refinement.
 
-    .venv/bin/python benchmarks/goal.py [--parts timing roundoff ensemble] [--jobs 2]   # about 35 min, alone
+    .venv/bin/python benchmarks/goal.py [--parts timing roundoff ensemble] [--jobs 2]   # about 45 min, alone
     .venv/bin/python benchmarks/goal.py --analyse-only
 
-Part ``ensemble`` (sweep `goal-ensemble`, about 16 minutes) reruns
+Part ``ensemble`` (sweep `goal-ensemble`, about 28 minutes) reruns
 neuromechanical pumping at Wo 2 and 8 with the fluid's density times
-1 + eps for a few eps of 1e-10, on `standard`'s grid and at Wo 2 one grid
-finer: how far a perturbation far below any error of the model moves the
+1 + eps for a few eps of 1e-10, on `standard`'s grid and one grid finer: how far a perturbation far below any error of the model moves the
 4-period mean, and whether refinement calms it.
 
 Writes docs/goal.md (tables above the marker), results/bench/goal-wo.nc,
@@ -253,8 +252,8 @@ def roundoff_sweep() -> dict:
 
 
 # the fluid's density times 1 + eps: a perturbation far below any error of the model or the grid, which the
-# beats of neuromechanical pumping may still grow. Wo 2 and 8, where other FFT plans moved it; Wo 2 also one grid
-# finer, to see whether refinement calms it
+# beats of neuromechanical pumping may still grow. Wo 2 and 8, where other FFT plans moved it, on `standard`'s
+# grid and one finer, to see whether refinement calms it
 ENSEMBLE_EPS = (0.0, 1e-10, 2e-10, 3e-10)
 RHO = 1025.0   # sweeps/scenes/base.yaml
 
@@ -264,8 +263,7 @@ def ensemble_sweep() -> dict:
     return {"name": "goal-ensemble", "scenes": {"mechanism": {"neuromechanical": scene}}, "preset": "standard",
             "set": {"time.frequency": 1.0},
             "grid": {"fluid.wo": [2.0, 8.0], "fluid.rho": [RHO * (1 + e) for e in ENSEMBLE_EPS]},
-            "zip": [{"grid.nx": [128, 256], "grid.ny": [80, 160]}],
-            "exclude": [{"fluid.wo": 8.0, "grid.nx": 256}]}
+            "zip": [{"grid.nx": [128, 256], "grid.ny": [80, 160]}]}
 
 
 def ensemble_table(cube) -> list[str]:

@@ -9,7 +9,7 @@
   takes ``REPEAT_STEPS`` steps and hashes the velocity field; under a
   planner whose plans do not depend on timing every run gives one hash.
 
-    .venv/bin/python benchmarks/planner.py            # about 4 min, a timing: run it alone
+    .venv/bin/python benchmarks/planner.py            # about 1 min, a timing: run it alone
     .venv/bin/python benchmarks/planner.py --analyse-only
 
 Writes docs/planner.md (tables above the marker) and results/bench/planner.nc.
