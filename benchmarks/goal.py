@@ -54,7 +54,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-from sweepib import io  # noqa: E402
+from sweepib import io, load_scene  # noqa: E402
 from sweepib.sweep import run_sweep  # noqa: E402
 from pages import fmt, kept_cube, parts_parser, write_page  # noqa: E402
 from contraction import REFERENCE as NEURO_600  # noqa: E402  (neuromechanical 600^2, k_muscle auto, 2 periods)
@@ -246,8 +246,8 @@ def roundoff_sweep() -> dict:
     """`make sweep-wo`'s sweep as it is, with FFTW's measured plans instead of the default estimated ones:
     the same arithmetic in another order, so its runs differ from the goal's by roundoff alone."""
     spec = yaml.safe_load((ROOT / "sweeps" / "wo.yaml").read_text())
-    spec["scenes"] = {m: str(ROOT / "sweeps" / path) for m, path in spec["scenes"]["mechanism"].items()}
-    return {**spec, "name": "goal-roundoff", "scenes": {"mechanism": spec["scenes"]},
+    scenes = {m: str(ROOT / "sweeps" / path) for m, path in spec["scenes"]["mechanism"].items()}
+    return {**spec, "name": "goal-roundoff", "scenes": {"mechanism": scenes},
             "set": {**spec["set"], "solver.fft_planner": "FFTW_MEASURE"}}
 
 
@@ -255,14 +255,14 @@ def roundoff_sweep() -> dict:
 # beats of neuromechanical pumping may still grow. Wo 2 and 8, where other FFT plans moved it, on `standard`'s
 # grid and one finer, to see whether refinement calms it
 ENSEMBLE_EPS = (0.0, 1e-10, 2e-10, 3e-10)
-RHO = 1025.0   # sweeps/scenes/base.yaml
 
 
 def ensemble_sweep() -> dict:
     scene = str(ROOT / "sweeps" / "scenes" / "neuromechanical.yaml")
+    rho = load_scene(scene).fluid.rho
     return {"name": "goal-ensemble", "scenes": {"mechanism": {"neuromechanical": scene}}, "preset": "standard",
             "set": {"time.frequency": 1.0},
-            "grid": {"fluid.wo": [2.0, 8.0], "fluid.rho": [RHO * (1 + e) for e in ENSEMBLE_EPS]},
+            "grid": {"fluid.wo": [2.0, 8.0], "fluid.rho": [rho * (1 + e) for e in ENSEMBLE_EPS]},
             "zip": [{"grid.nx": [128, 256], "grid.ny": [80, 160]}]}
 
 
