@@ -2,8 +2,9 @@
 
 - ``cost``: whole steps under each planner, models built side by side in one
   process and timed in turn (7 rounds; the median of the per-round ratios),
-  on `standard`'s 128 x 80 (peristalsis, neuromechanical) and the full box
-  at 256², 512² and 600² (peristalsis).
+  the scenes of sweeps/scenes/ on `standard`'s grid, 128 x 80 in the
+  presets' box (peristalsis, neuromechanical), and in the full box at 256²,
+  512² and 600² (peristalsis).
 - ``repeat``: a fresh process per run, each with its own empty wisdom cache
   (``SWEEPIB_CACHE``), builds `standard`'s neuromechanical model on 128 x 80,
   takes ``REPEAT_STEPS`` steps and hashes the velocity field; under a
