@@ -59,13 +59,13 @@ from sweepib.sweep import run_sweep  # noqa: E402
 from pages import fmt, kept_cube, parts_parser, write_page  # noqa: E402
 from contraction import REFERENCE as NEURO_600  # noqa: E402  (neuromechanical 600^2, k_muscle auto, 2 periods)
 from kernel import REFERENCES as PERI_600  # noqa: E402  (peristalsis 600^2 u_mean, 2 periods)
+from placement import SMALL_FLOW, ok_placements, pulses  # noqa: E402  (SMALL_FLOW: the 5 % are taken of it below)
 
 OUT = ROOT / "results" / "bench"
 CUBE = OUT / "goal-wo.nc"
 MARKER = "<!-- goal-tables:end -->"
 BUDGET_MIN = 20.0       # the goal: `make sweep-wo` within 20 minutes ...
 BUDGET_ERR = 0.05       # ... with every u_mean within 5 % of the reference
-SMALL_FLOW = 0.1        # u/U: below it the 5 % are taken of this (impedance's near-zero net flow)
 
 
 def timed(cmd, cwd) -> tuple[float, float]:
@@ -163,8 +163,8 @@ def reference_flow(where) -> float:
 
 def compared(run, periods: int) -> float:
     """``run``'s u/U over its first ``periods`` periods (all of them: its u_mean)."""
-    pulses = run.u_pulse.values[np.isfinite(run.u_pulse.values)]
-    return float(run.u_mean) if periods >= len(pulses) else float(pulses[:periods].mean())
+    per = pulses(run)
+    return float(run.u_mean) if periods >= len(per) else float(per[:periods].mean())
 
 
 def error_cell(u, ref) -> tuple[str, bool]:
@@ -181,9 +181,7 @@ def placements_cell(cell, periods, ref) -> str:
     if cell not in PLACED or not np.isfinite(ref):
         return "–"
     cube, sel = PLACED[cell]
-    runs = io.read(OUT / cube).sel(**sel).squeeze()
-    us = [compared(runs.sel(shift_y=y), periods) for y in runs.shift_y.values
-          if str(runs.sel(shift_y=y).status.values) == "ok"]
+    us = [compared(x, periods) for x in ok_placements(io.read(OUT / cube).sel(**sel).squeeze())]
     lo, hi = error_cell(min(us), ref)[0], error_cell(max(us), ref)[0]
     return f"{lo.rsplit(' ', 1)[0]} … {hi} ({len(us)})"
 
