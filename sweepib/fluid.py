@@ -7,9 +7,11 @@ projection exact for the central-difference divergence. A stage builds its
 whole explicit part in real space (``alpha u + beta L_h u + f - rho N``, one
 kernel pass), transforms it, solves and projects mode by mode, and
 transforms back: the state is u alone, no stored spectrum. The solver owns its
-aligned pyFFTW buffers and plans (built once, FFTW wisdom reused across
-runs); one step of either scheme costs exactly its forward/inverse real
-transforms of the (2, ny, nx) velocity plus O(N) kernels.
+aligned pyFFTW buffers and plans (built once; a measuring planner's wisdom is
+kept across runs, the default estimating one plans without any). One step of
+either scheme costs exactly its forward/inverse real transforms of the
+(2, ny, nx) velocity plus O(N) kernels; the divergence-free coupling adds one
+scalar forward and one inverse transform per stage.
 """
 from __future__ import annotations
 
@@ -115,7 +117,12 @@ class FluidSolver:
         self._rhs_hat = pyfftw.zeros_aligned(cplx, dtype="complex128")
         self._rhs_hat_r = self._rhs_hat.view(np.float64)  # real view for the solve kernel
         with _WISDOM_LOCK:
-            _load_wisdom()
+            if planner == "FFTW_ESTIMATE":
+                # FFTW's estimate mode takes any wisdom it holds, and measured wisdom depends on timing:
+                # plan from none, so the run's bits do not depend on what this process or the cache planned before
+                pyfftw.forget_wisdom()
+            else:
+                _load_wisdom()
             flags = (planner, "FFTW_DESTROY_INPUT")
             self._fwd = pyfftw.FFTW(self._rhs, self._rhs_hat, axes=(1, 2),
                                     direction="FFTW_FORWARD", flags=flags, threads=threads)

@@ -126,23 +126,27 @@ def test_resumed_run_equals_uninterrupted(tmp_path):
         assert float(resumed.u_mean) == float(full.u_mean)
 
 
-def test_a_run_gives_the_same_bits_in_fresh_processes_with_empty_wisdom(tmp_path):
+def test_a_run_gives_the_same_bits_in_fresh_processes_whatever_the_wisdom_cache_holds(tmp_path):
     """The default planner's plans do not depend on timing: `standard`'s neuromechanical model, built in two
-    fresh processes with separate, empty FFTW wisdom, takes 300 steps to the same velocity bits. (Under
-    FFTW_MEASURE 5 of 6 such processes differed: docs/planner.md.)"""
+    fresh processes, takes 300 steps to the same velocity bits, one with empty FFTW wisdom and one whose cache
+    a FFTW_MEASURE run of the same grid has filled first (FFTW's estimate mode takes any wisdom it is given;
+    under FFTW_MEASURE 5 of 6 fresh processes differed: docs/planner.md)."""
     import subprocess
     import sys
-    script = ("import hashlib, sweepib; from sweepib.model import Model; "
+    script = ("import hashlib, sys, sweepib; from sweepib.model import Model; "
               f"m = Model(sweepib.load_scene(r'{SCENES / 'neuromechanical.yaml'}', **{{'grid.nx': 128, "
-              "'grid.ny': 80, 'grid.ly': 3.125e-4})); [m.step() for _ in range(300)]; "
-              "print(hashlib.sha256(m.fluid.u.tobytes()).hexdigest())")
-    runs = []
-    for i in range(2):
-        env = {**os.environ, "SWEEPIB_CACHE": str(tmp_path / f"cache{i}")}
-        out = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True)
+              "'grid.ny': 80, 'grid.ly': 3.125e-4, 'solver.fft_planner': sys.argv[1]})); "
+              "[m.step() for _ in range(300)]; print(hashlib.sha256(m.fluid.u.tobytes()).hexdigest())")
+
+    def run(cache, planner="FFTW_ESTIMATE"):
+        env = {**os.environ, "SWEEPIB_CACHE": str(tmp_path / cache)}
+        out = subprocess.run([sys.executable, "-c", script, planner], env=env, capture_output=True, text=True)
         assert out.returncode == 0, out.stderr[-2000:]
-        runs.append(out.stdout.split()[-1])
-    assert runs[0] == runs[1]
+        return out.stdout.split()[-1]
+
+    run("measured", "FFTW_MEASURE")
+    assert (tmp_path / "measured" / "fftw_wisdom.pkl").exists()
+    assert run("empty") == run("measured")
 
 
 def test_timed_checkpoints_carry_the_loop_time_across_a_restart(tmp_path):
