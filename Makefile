@@ -119,7 +119,7 @@ bench-goal: $(STAMP)
 
 ## neuromechanical muscle calibration at Wo = 1, 1 Hz -> docs/calibration.md
 calibrate: $(STAMP)
-	$(BIN)/python benchmarks/calibrate_neuromechanical.py --nx 128 --periods 2 3e3 4e3 5e3 --couplings delta divergence_free
+	$(BIN)/python benchmarks/calibrate_neuromechanical.py --nx 128 --periods 2 4e3 5e3 --couplings delta divergence_free
 
 clean-venv:
 	rm -rf $(VENV)

@@ -563,7 +563,7 @@ def markdown(rows, hz, longs, F, wall, rho, mc=None, meta=None) -> str:
     w = L.append
     w("# Stability: the largest stable time step\n")
     w("Measured by `benchmarks/stability.py` (issue 5, section 3). Reproduce with\n")
-    w("```sh\nmake bench-stability      # = .venv/bin/python benchmarks/stability.py\n"
+    w("```sh\nmake bench-stability      # runs this script, then stability_long, stability_defaults and stability_steep\n"
       ".venv/bin/python benchmarks/stability.py --render   # rewrite this page from the stored map, no runs\n```\n")
     w(f"which rewrites this page and `results/bench/stability.nc` ({len(rows)} map points, "
       f"{wall / 60:.1f} min wall on this machine, one process, one FFTW thread, FFTW_ESTIMATE). "

@@ -552,9 +552,11 @@ def build_report(wo="sweeps/wo.yaml", freq="sweeps/freq.yaml", *, preset: str | 
                    [[m] + [_pct(wo_cube.lumen_change.sel(mechanism=m, wo=w, **first_other)) for w in wos]
                     for m in wo_cube.mechanism.values.tolist()],
                    caption="Change of the loop's lumen area over each run. The flow conserves it, so a loss is "
-                           "fluid leaking through the immersed walls; where it is large (neuromechanical at high "
-                           "Wo) u_mean is a start-up value that longer runs do not keep (docs/settling.md); "
-                           "`solver.coupling: divergence_free` keeps the lumen (docs/coupling.md).")
+                           "fluid leaking through the immersed walls; where it is large, u_mean is a start-up "
+                           "value that longer runs do not keep (under the delta coupling, neuromechanical "
+                           "pumping at high Wo lost 12-17 %: docs/settling.md); `solver.coupling: "
+                           "divergence_free`, which the neuromechanical scene uses, keeps the lumen "
+                           "(docs/coupling.md).")
 
     page.h(2, "Mean flow against beat frequency")
     if fq_cube is None:
