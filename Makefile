@@ -113,7 +113,7 @@ bench-wo8-limit: $(STAMP)
 
 ## the goal: `make sweep-wo` at standard timed in a fresh clone of HEAD, each u_mean against the finest kept
 ## run of its scene, the same sweep under FFTW_MEASURE plans, and neuromechanical runs perturbed by 1e-10
-## -> docs/goal.md (about 45 min on both cores: a timing, run it alone)
+## -> docs/goal.md (about an hour on both cores: a timing, run it alone)
 bench-goal: $(STAMP)
 	$(BIN)/python benchmarks/goal.py
 

@@ -20,18 +20,21 @@ coupling, beams), over the same periods where that run has 4 and over the
 first two otherwise (a 2-period reference is compared with the mean of the
 cube's first two periods). A cell is within the goal when it is within 5 %
 of max(|reference|, 0.1 U): impedance pumps almost no net flow, and a
-per cent of nothing is no measure. A reference that is itself not converged
+per cent of nothing is no measure. A cell whose perturbed runs (part
+``ensemble``) spread by more than 5 % is outside, whatever its one run's
+error. A reference that is itself not converged
 is named so, with the page that shows it, and its cell makes no claim, but
 where the reference falls with the grid and `standard` lies above it: a
 miss there only widens with refinement.
 
-    .venv/bin/python benchmarks/goal.py [--parts timing roundoff ensemble] [--jobs 2]   # about 45 min, alone
+    .venv/bin/python benchmarks/goal.py [--parts timing roundoff ensemble] [--jobs 2]   # about an hour, alone
     .venv/bin/python benchmarks/goal.py --analyse-only
 
-Part ``ensemble`` (sweep `goal-ensemble`, about 28 minutes) reruns
-neuromechanical pumping at Wo 2 and 8 with the fluid's density times
-1 + eps for a few eps of 1e-10, on `standard`'s grid and one grid finer: how far a perturbation far below any error of the model moves the
-4-period mean, and whether refinement calms it.
+Part ``ensemble`` (sweep `goal-ensemble`, about 40 minutes) reruns
+neuromechanical pumping at every Wo of `make sweep-wo` with the fluid's
+density times 1 + eps for a few eps of 1e-10, on `standard`'s grid, and at
+Wo 2 and 8 one grid finer: how far a perturbation far below any error of the
+model moves the 4-period mean, and whether refinement calms it.
 
 Writes docs/goal.md (tables above the marker), results/bench/goal-wo.nc,
 results/bench/goal-roundoff.nc and results/bench/goal-ensemble.nc.
@@ -191,9 +194,16 @@ def plans_cell(u, u0) -> str:
     return f"{100 * (u - u0) / u0:+.2g} %" if abs(u0) >= SMALL_FLOW else f"{u - u0:+.1e} U"
 
 
-def analyse(cube, roundoff) -> str:
+def spread(runs) -> float:
+    """(max - min) / mean of the perturbed runs' 4-period means."""
+    u = runs.u_mean.values
+    return float((np.nanmax(u) - np.nanmin(u)) / np.nanmean(u))
+
+
+def analyse(cube, roundoff, ensemble=None) -> str:
     """The page's tables: the goal run's time, then each cell against its reference and against the same run
-    under other FFT plans (``roundoff``)."""
+    under other FFT plans (``roundoff``). A cell whose perturbed runs on its own grid (``ensemble``) spread by
+    more than the budget is not within it, whatever its one run's error: that run is one draw of many."""
     a = cube.attrs
     ok = int((cube.status == "ok").sum())
     wall, cpu = a["goal_sweep_wall_s"], a["goal_sweep_cpu_s"]
@@ -218,6 +228,8 @@ def analyse(cube, roundoff) -> str:
             "`over placements` is the error's range over the runs of the same grid with the box moved by "
             "fractions of a cell (`grid.shift_y`, docs/placement.md; how many in brackets): within one sweep "
             "all runs share a placement, so this range, not the one cell, is `standard`'s error at that Wo.", "",
+            f"A cell whose perturbed runs (below) spread by more than {100 * BUDGET_ERR:g} % is not within the "
+            "goal, whatever its one run's error: that run is one draw of many.", "",
             "| mechanism | Wo | `standard` u/U | periods compared | reference | its u/U | error | within 5 % | "
             "over placements | about the reference | other FFT plans |", "|" + "---|" * 11]
     counts = {"yes": 0, "no": 0, "no claim": 0}
@@ -232,9 +244,15 @@ def analyse(cube, roundoff) -> str:
             moved = plans_cell(compared(other, periods), u) if str(other.status.values) == "ok" else "–"
             sure_miss = claim == MISS and not within and u > ref   # above a reference that falls further
             verdict = ("yes" if within else "no") if claim == BOTH or sure_miss else "no claim"
+            members = own_grid_members(ensemble, cube, mech, wo)
+            scatter = 0.0 if members is None else spread(members)
+            if verdict == "yes" and scatter > BUDGET_ERR:
+                verdict, shown = "no", f"no: perturbed runs spread {100 * scatter:.0f} %"
+            else:
+                shown = verdict
             counts[verdict] += 1
             page.append(f"| {mech} | {wo:g} | {fmt(u, '{:.4f}')} | {periods} | {label} | {fmt(ref, '{:.4f}')} | "
-                        f"{text} | {verdict} | {placements_cell(cell, periods, ref)} | {note or '–'} | {moved} |")
+                        f"{text} | {shown} | {placements_cell(cell, periods, ref)} | {note or '–'} | {moved} |")
     page += ["", f"Within 5 %: {counts['yes']} of {cube.status.size} cells; outside: {counts['no']}; no claim "
              f"(the reference has not converged): {counts['no claim']}.", ""]
     return "\n".join(page)
@@ -250,9 +268,11 @@ def roundoff_sweep() -> dict:
 
 
 # the fluid's density times 1 + eps: a perturbation far below any error of the model or the grid, which the
-# beats of neuromechanical pumping may still grow. Wo 2 and 8, where other FFT plans moved it, on `standard`'s
-# grid and one finer, to see whether refinement calms it
+# beats of neuromechanical pumping may still grow. Every Wo of `make sweep-wo` on `standard`'s grid; Wo 2 and 8,
+# where other FFT plans moved it, also one grid finer, to see whether refinement calms it
 ENSEMBLE_EPS = (0.0, 1e-10, 2e-10, 3e-10)
+ENSEMBLE_WO = (0.3, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0)
+ENSEMBLE_FINE_WO = (2.0, 8.0)
 
 
 def ensemble_sweep() -> dict:
@@ -260,8 +280,20 @@ def ensemble_sweep() -> dict:
     rho = load_scene(scene).fluid.rho
     return {"name": "goal-ensemble", "scenes": {"mechanism": {"neuromechanical": scene}}, "preset": "standard",
             "set": {"time.frequency": 1.0},
-            "grid": {"fluid.wo": [2.0, 8.0], "fluid.rho": [rho * (1 + e) for e in ENSEMBLE_EPS]},
-            "zip": [{"grid.nx": [128, 256], "grid.ny": [80, 160]}]}
+            "grid": {"fluid.wo": list(ENSEMBLE_WO), "fluid.rho": [rho * (1 + e) for e in ENSEMBLE_EPS]},
+            "zip": [{"grid.nx": [128, 256], "grid.ny": [80, 160]}],
+            "exclude": [{"nx": 256, "wo": wo} for wo in ENSEMBLE_WO if wo not in ENSEMBLE_FINE_WO]}
+
+
+def own_grid_members(ensemble, cube, mech, wo):
+    """The perturbed runs of one cell on the goal sweep's own grid, or None if there are none."""
+    if ensemble is None or str(mech) not in ensemble.mechanism.values or float(wo) not in ensemble.wo.values:
+        return None
+    nx = yaml.safe_load(cube.attrs["preset_overrides"])["grid.nx"]
+    if nx not in ensemble.nx.values:
+        return None
+    runs = ensemble.sel(mechanism=mech, wo=wo, nx=nx)
+    return runs if bool((runs.status == "ok").all()) else None
 
 
 def ensemble_table(cube) -> list[str]:
@@ -278,7 +310,7 @@ def ensemble_table(cube) -> list[str]:
                 continue
             u, c = runs.u_mean.values, np.nanmax(runs.contraction_pulse.values, axis=-1)
             page.append(f"| {wo:g} | {nx} x {int(runs.ny)} | {', '.join(f'{x:.3f}' for x in u)} | "
-                        f"{100 * (np.nanmax(u) - np.nanmin(u)) / np.nanmean(u):.1f} % | "
+                        f"{100 * spread(runs):.1f} % | "
                         f"{', '.join(f'{x:.2f}' for x in c)} |")
     return page
 
@@ -294,10 +326,11 @@ def main():
         run_sweep(roundoff_sweep(), results=OUT, n_jobs=args.jobs)
     if not args.analyse_only and "ensemble" in args.parts:
         run_sweep(ensemble_sweep(), results=OUT, n_jobs=args.jobs)
-    page = analyse(io.read(CUBE), io.read(kept_cube(roundoff_sweep(), OUT)))
     ensemble = kept_cube(ensemble_sweep(), OUT)
-    if ensemble.exists():
-        page += "\n".join(ensemble_table(io.read(ensemble)) + [""])
+    ensemble = io.read(ensemble) if ensemble.exists() else None
+    page = analyse(io.read(CUBE), io.read(kept_cube(roundoff_sweep(), OUT)), ensemble)
+    if ensemble is not None:
+        page += "\n".join(ensemble_table(ensemble) + [""])
     write_page(ROOT / "docs" / "goal.md", page, MARKER)
     print(page)
 

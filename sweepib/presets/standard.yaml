@@ -1,6 +1,6 @@
 # Preset "standard": the default of `make sweep-wo` / `make sweep-freq`
 # (128 x 80 cells, h = 3.9e-6 m: 9 cells across the tube; 4 periods).
-# Cost: `make sweep-wo` 8.6-11 min on 2 cores from a fresh clone (docs/goal.md).
+# Cost: `make sweep-wo` 11.8 min on 2 cores from a fresh clone (docs/goal.md).
 # Box cropped to 5e-4 x 3.125e-4 m around the loop (same h): 1.2-1.6x faster
 # per step (docs/performance.md) at |du_mean| <= 1.5 % (docs/skips.md).
 # The delta coupling (peristalsis, impedance) takes Roma et al.'s 3-point
@@ -21,9 +21,9 @@
 #   (docs/wo8_limit.md).
 # - impedance: within 0.005 U at Wo <= 2 (it pumps almost nothing there);
 #   off by 0.012-0.041 U at Wo 4-16.
-# - neuromechanical: -9.6 % (Wo 0.5), -5.2 % (Wo 1), -19 % (Wo 2, where one
-#   beat nearly closes the heart); at Wo >= 2 perturbing the fluid's density by
-#   1e-10 spreads a 4-period mean by 7-24 % on this grid (1.6-4.5 % on 256 x 160).
+# - neuromechanical: -9.6 % (Wo 0.5), -5.2 % (Wo 1); at Wo >= 2 perturbing the
+#   fluid's density by 1e-10 spreads a 4-period mean by 9-49 % on this grid
+#   (1.6-4.5 % on 256 x 160), so one run there holds no 5 % claim.
 # - time-step error < 0.03 %; peristalsis settles in 1-2 periods (docs/settling.md).
 # 256 x 160 holds peristalsis within 5 % of 384 x 240 at Wo 0.5-8 (not converged
 # itself at Wo >= 4) but takes about 5x as long per run (docs/placement.md), so
