@@ -271,18 +271,19 @@ def roundoff_sweep() -> dict:
 # beats of neuromechanical pumping may still grow. Every Wo of `make sweep-wo` on `standard`'s grid; Wo 2 and 8,
 # where other FFT plans moved it, also one grid finer, to see whether refinement calms it
 ENSEMBLE_EPS = (0.0, 1e-10, 2e-10, 3e-10)
-ENSEMBLE_WO = (0.3, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0)
 ENSEMBLE_FINE_WO = (2.0, 8.0)
 
 
 def ensemble_sweep() -> dict:
     scene = str(ROOT / "sweeps" / "scenes" / "neuromechanical.yaml")
     rho = load_scene(scene).fluid.rho
-    return {"name": "goal-ensemble", "scenes": {"mechanism": {"neuromechanical": scene}}, "preset": "standard",
-            "set": {"time.frequency": 1.0},
-            "grid": {"fluid.wo": list(ENSEMBLE_WO), "fluid.rho": [rho * (1 + e) for e in ENSEMBLE_EPS]},
+    spec = yaml.safe_load((ROOT / "sweeps" / "wo.yaml").read_text())   # `make sweep-wo`'s Wo and settings
+    wos = spec["grid"]["fluid.wo"]
+    return {"name": "goal-ensemble", "scenes": {"mechanism": {"neuromechanical": scene}}, "preset": spec["preset"],
+            "set": spec["set"],
+            "grid": {"fluid.wo": wos, "fluid.rho": [rho * (1 + e) for e in ENSEMBLE_EPS]},
             "zip": [{"grid.nx": [128, 256], "grid.ny": [80, 160]}],
-            "exclude": [{"nx": 256, "wo": wo} for wo in ENSEMBLE_WO if wo not in ENSEMBLE_FINE_WO]}
+            "exclude": [{"nx": 256, "wo": wo} for wo in wos if wo not in ENSEMBLE_FINE_WO]}
 
 
 def own_grid_members(ensemble, cube, mech, wo):
