@@ -7,7 +7,7 @@ dependencies; pip's wheel cache is not cleared) and then `make sweep-wo`
 (3 mechanisms x 7 Wo, 2 jobs at a time, every job run afresh with an empty
 numba cache), and keeps the sweep's cube as results/bench/goal-wo.nc with
 the times, the commit and the load average before it as attributes (part
-``timing``, about 9 minutes on this 2-core machine: a timing, run it
+``timing``, about 13 minutes on this 2-core machine: a timing, run it
 alone). Part ``roundoff`` runs the same sweep with FFTW's measured plans
 instead of the default estimated ones (sweep `goal-roundoff`, another 9
 minutes): the same arithmetic in another order (measured plans differ from

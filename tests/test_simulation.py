@@ -130,7 +130,7 @@ def test_a_run_gives_the_same_bits_in_fresh_processes_whatever_the_wisdom_cache_
     """The default planner's plans do not depend on timing: `standard`'s neuromechanical model, built in two
     fresh processes, takes 300 steps to the same velocity bits, one with empty FFTW wisdom and one whose cache
     a FFTW_MEASURE run of the same grid has filled first (FFTW's estimate mode takes any wisdom it is given;
-    under FFTW_MEASURE 5 of 6 fresh processes differed: docs/planner.md)."""
+    under FFTW_MEASURE nearly every fresh process differs: docs/planner.md)."""
     import subprocess
     import sys
     script = ("import hashlib, sys, sweepib; from sweepib.model import Model; "
