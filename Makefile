@@ -11,7 +11,7 @@ JOBS   ?= 2
 BACKEND ?= loky
 SCHEDULER ?=
 
-.PHONY: all run test sweep-wo sweep-freq report bench bench-stability bench-step bench-accuracy bench-settling bench-coupling bench-contraction bench-wall-offset bench-kernel bench-placement bench-wo8-ladder bench-wo8-limit bench-goal calibrate clean-venv
+.PHONY: all run test sweep-wo sweep-freq report bench bench-stability bench-step bench-accuracy bench-settling bench-coupling bench-contraction bench-wall-offset bench-kernel bench-placement bench-wo8-ladder bench-wo8-limit bench-goal calibrate fftw-plans clean-venv
 
 all: run
 
@@ -57,7 +57,7 @@ bench-stability: $(STAMP)
 
 ## one step against the FFT floor and a NumPy step, 128-600^2, 1 and 2 threads -> docs/performance.md;
 ## a stage with the Fourier solve fused into FFTW's 1D passes against the solver's own -> docs/fused_solve.md;
-## the step under FFTW_ESTIMATE against FFTW_MEASURE, and whether each gives the same bits in fresh processes
+## the step under FFTW_ESTIMATE and the shipped plans against FFTW_MEASURE, and whether each gives the same bits in fresh processes
 ## -> docs/planner.md
 bench-step: $(STAMP)
 	$(BIN)/python benchmarks/step_cost.py
@@ -116,6 +116,11 @@ bench-wo8-limit: $(STAMP)
 ## -> docs/goal.md (about an hour on both cores: a timing, run it alone)
 bench-goal: $(STAMP)
 	$(BIN)/python benchmarks/goal.py
+
+## re-measure the FFT plans shipped with the package (sweepib/fftw_wisdom.txt, the default solver.fft_planner):
+## changes the bits of every default run on a shipped grid; only for a new FFTW or a new kind of machine
+fftw-plans: $(STAMP)
+	$(BIN)/python benchmarks/shipped_plans.py
 
 ## neuromechanical muscle calibration at Wo = 1, 1 Hz -> docs/calibration.md
 calibrate: $(STAMP)

@@ -1,4 +1,7 @@
-"""FFTW's planner: what FFTW_MEASURE buys over FFTW_ESTIMATE, and what it costs in reproducibility.
+"""FFTW's planner: what FFTW_MEASURE buys over FFTW_ESTIMATE and the shipped plans, and what it costs in reproducibility.
+
+The shipped plans (the default, ``solver.fft_planner: shipped``) are one
+FFTW_MEASURE choice kept with the package (benchmarks/shipped_plans.py).
 
 - ``cost``: whole steps under each planner, models built side by side in one
   process and timed in turn (7 rounds; the median of the per-round ratios),
@@ -10,7 +13,7 @@
   takes ``REPEAT_STEPS`` steps and hashes the velocity field; under a
   planner whose plans do not depend on timing every run gives one hash.
 
-    .venv/bin/python benchmarks/planner.py            # about 1 min, a timing: run it alone
+    .venv/bin/python benchmarks/planner.py            # about 2 min, a timing: run it alone
     .venv/bin/python benchmarks/planner.py --analyse-only
 
 Writes docs/planner.md (tables above the marker) and results/bench/planner.nc.
@@ -37,7 +40,8 @@ from pages import CROPPED_LY, write_page  # noqa: E402
 
 OUT = ROOT / "results" / "bench" / "planner.nc"
 MARKER = "<!-- planner-tables:end -->"
-PLANNERS = ("FFTW_MEASURE", "FFTW_ESTIMATE")
+PLANNERS = ("FFTW_MEASURE", "FFTW_ESTIMATE", "shipped")
+AGAINST = PLANNERS[1:]     # each timed against FFTW_MEASURE
 CASES = (("peristalsis", 128, 80), ("neuromechanical", 128, 80), ("peristalsis", 256, 256),
          ("peristalsis", 512, 512), ("peristalsis", 600, 600))
 ROUNDS, CELLS_STEPS = 7, 2000 * 128 * 80       # steps per batch: about 2000 on 128 x 80, fewer on finer grids
@@ -81,13 +85,13 @@ def cost() -> xr.Dataset:
                     m.step()
                 t[p] = (time.perf_counter() - t0) / steps
             per_round.append(t)
-        ratios.append([r["FFTW_ESTIMATE"] / r["FFTW_MEASURE"] for r in per_round])
+        ratios.append([[r[p] / r["FFTW_MEASURE"] for r in per_round] for p in AGAINST])
         ms.append([1e3 * float(np.median([r[p] for r in per_round])) for p in PLANNERS])
-        print(mech, nx, ny, f"estimate / measure {np.median(ratios[-1]):.3f}", flush=True)
+        print(mech, nx, ny, *(f"{p} / measure {np.median(x):.3f}" for p, x in zip(AGAINST, ratios[-1])), flush=True)
     case = [f"{m} {nx} x {ny}" for m, nx, ny in CASES]
-    return xr.Dataset({"ratio": (("case", "round"), np.array(ratios)),
+    return xr.Dataset({"ratio": (("case", "against", "round"), np.array(ratios)),
                        "step_ms": (("case", "planner"), np.array(ms))},
-                      coords={"case": case, "planner": list(PLANNERS)})
+                      coords={"case": case, "planner": list(PLANNERS), "against": list(AGAINST)})
 
 
 def repeat() -> xr.Dataset:
@@ -113,12 +117,16 @@ def tables(ds) -> str:
             "Command: `.venv/bin/python benchmarks/planner.py` (the method is in its docstring). Cube: "
             "`results/bench/planner.nc`.", "",
             "## Step cost (one thread, timed in turn)", "",
-            "| case | step, FFTW_MEASURE (ms) | step, FFTW_ESTIMATE (ms) | ESTIMATE / MEASURE, median (range over "
-            f"{ds.sizes['round']} rounds) |", "|---|---|---|---|"]
+            "| case | " + " | ".join(f"step, {p} (ms)" for p in PLANNERS) + " | " +
+            " | ".join(f"{p} / FFTW_MEASURE, median (range over {ds.sizes['round']} rounds)" for p in AGAINST) + " |",
+            "|---" * (1 + len(PLANNERS) + len(AGAINST)) + "|"]
     for c in ds.case.values:
-        r, t = ds.ratio.sel(case=c).values, ds.step_ms.sel(case=c)
-        page.append(f"| {c} | {float(t.sel(planner='FFTW_MEASURE')):.3f} | {float(t.sel(planner='FFTW_ESTIMATE')):.3f}"
-                    f" | {np.median(r):.3f} ({r.min():.2f}–{r.max():.2f}) |")
+        t = ds.step_ms.sel(case=c)
+        cells = [f"{float(t.sel(planner=p)):.3f}" for p in PLANNERS]
+        for p in AGAINST:
+            r = ds.ratio.sel(case=c, against=p).values
+            cells.append(f"{np.median(r):.3f} ({r.min():.2f}–{r.max():.2f})")
+        page.append(f"| {c} | " + " | ".join(cells) + " |")
     page += ["", f"## The same run in fresh processes ({ds.sizes['run']} each, empty wisdom)", "",
              f"`standard`'s neuromechanical model on 128 x 80, {REPEAT_STEPS} steps, the velocity field hashed:", "",
              "| planner | distinct results | hashes |", "|---|---|---|"]

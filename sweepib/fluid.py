@@ -7,14 +7,17 @@ projection exact for the central-difference divergence. A stage builds its
 whole explicit part in real space (``alpha u + beta L_h u + f - rho N``, one
 kernel pass), transforms it, solves and projects mode by mode, and
 transforms back: the state is u alone, no stored spectrum. The solver owns its
-aligned pyFFTW buffers and plans (built once; a measuring planner's wisdom is
-kept across runs, the default estimating one plans without any). One step of
+aligned pyFFTW buffers and plans (built once: by default from the plans shipped
+with the package, else by FFTW's estimate mode without any wisdom; a measuring
+planner's wisdom is kept across runs). One step of
 either scheme costs exactly its forward/inverse real transforms of the
 (2, ny, nx) velocity plus O(N) kernels; the divergence-free coupling adds one
 scalar forward and one inverse transform per stage.
 """
 from __future__ import annotations
 
+import functools
+import hashlib
 import logging
 import os
 import pickle
@@ -49,6 +52,16 @@ def _load_wisdom() -> None:
             log.warning("ignoring unreadable FFTW wisdom at %s", path)
 
 
+#: FFTW plans measured once for the presets' grids and kept with the package (benchmarks/shipped_plans.py)
+SHIPPED_WISDOM = Path(__file__).with_name("fftw_wisdom.txt")
+
+
+@functools.cache
+def shipped_wisdom() -> bytes:
+    """The shipped plans, as FFTW's double-precision wisdom text (empty if the file is missing)."""
+    return SHIPPED_WISDOM.read_bytes() if SHIPPED_WISDOM.exists() else b""
+
+
 def _save_wisdom() -> None:
     path = cache_dir() / "fftw_wisdom.pkl"
     tmp = path.with_suffix(f".{os.getpid()}.tmp")
@@ -73,7 +86,11 @@ class FluidSolver:
         FFTW threads; above 1 the advection and Fourier-update kernels run
         row-parallel on as many numba threads.
     planner : str
-        FFTW planning effort (``FFTW_ESTIMATE``, ``FFTW_MEASURE`` ...).
+        ``shipped``: the plans kept with the package (``SHIPPED_WISDOM``),
+        where FFTW takes them for this grid, thread count and CPU, else
+        FFTW_ESTIMATE's; or an FFTW planning effort (``FFTW_ESTIMATE``,
+        ``FFTW_MEASURE`` ...). Shipped and estimated plans do not depend on
+        timing, so a run gives the same bits in every process.
     coupling : str
         ``delta``: forcing callbacks add the body force into the stage's
         rhs. ``divergence_free``: each stage also keeps the stream function
@@ -92,6 +109,8 @@ class FluidSolver:
         Velocity at the last half step (midpoint scheme).
     f : (2, ny, nx) float64, N/m^3
         Body force used when a stage is called without ``forcing``.
+    plans : str
+        The plans built: ``shipped <hash of the file>``, or the FFTW planner used.
     psi : (ny, nx) float64, m^2/s, and u_mean : (2,) m/s
         (divergence-free coupling only) u = mean + D0-curl of psi for the
         velocity of the last stage; ``None`` otherwise.
@@ -103,7 +122,7 @@ class FluidSolver:
     """
 
     def __init__(self, grid: Grid, rho: float, mu: float, advection: bool = True,
-                 threads: int = 1, planner: str = "FFTW_ESTIMATE", coupling: str = "delta",
+                 threads: int = 1, planner: str = "shipped", coupling: str = "delta",
                  advection_form: str = "skew"):
         self.grid, self.rho, self.mu, self.advection = grid, rho, mu, advection
         ny, nx = grid.shape
@@ -116,36 +135,19 @@ class FluidSolver:
         self._rhs = pyfftw.zeros_aligned(real, dtype="float64")
         self._rhs_hat = pyfftw.zeros_aligned(cplx, dtype="complex128")
         self._rhs_hat_r = self._rhs_hat.view(np.float64)  # real view for the solve kernel
+        self.psi = self.u_mean = None
+        if coupling == "divergence_free":
+            self.psi = pyfftw.zeros_aligned((ny, nx), dtype="float64")
+            self.u_mean = np.zeros(2)
+            self._fbar = np.zeros(2)
+            self._g = pyfftw.zeros_aligned((ny, nx), dtype="float64")
+            self._g_hat = pyfftw.zeros_aligned((ny, nk), dtype="complex128")
+            self._psi_hat = pyfftw.zeros_aligned((ny, nk), dtype="complex128")
+        elif coupling != "delta":
+            raise ValueError(f"coupling {coupling!r}: 'delta' or 'divergence_free'")
         with _WISDOM_LOCK:
-            if planner == "FFTW_ESTIMATE":
-                # FFTW's estimate mode takes any wisdom it holds, and measured wisdom depends on timing:
-                # plan from none, so the run's bits do not depend on what this process or the cache planned before
-                pyfftw.forget_wisdom()
-            else:
-                _load_wisdom()
-            flags = (planner, "FFTW_DESTROY_INPUT")
-            self._fwd = pyfftw.FFTW(self._rhs, self._rhs_hat, axes=(1, 2),
-                                    direction="FFTW_FORWARD", flags=flags, threads=threads)
-            self._inv = pyfftw.FFTW(self._rhs_hat, self.u, axes=(1, 2),
-                                    direction="FFTW_BACKWARD", flags=flags, threads=threads)
-            self._inv_half = pyfftw.FFTW(self._rhs_hat, self.u_half, axes=(1, 2),
-                                         direction="FFTW_BACKWARD", flags=flags, threads=threads)
-            self.psi = self.u_mean = None
-            if coupling == "divergence_free":
-                self.psi = pyfftw.zeros_aligned((ny, nx), dtype="float64")
-                self.u_mean = np.zeros(2)
-                self._fbar = np.zeros(2)
-                self._g = pyfftw.zeros_aligned((ny, nx), dtype="float64")
-                self._g_hat = pyfftw.zeros_aligned((ny, nk), dtype="complex128")
-                self._psi_hat = pyfftw.zeros_aligned((ny, nk), dtype="complex128")
-                self._g_fwd = pyfftw.FFTW(self._g, self._g_hat, axes=(0, 1), direction="FFTW_FORWARD",
-                                          flags=flags, threads=threads)
-                self._psi_inv = pyfftw.FFTW(self._psi_hat, self.psi, axes=(0, 1), direction="FFTW_BACKWARD",
-                                            flags=flags, threads=threads)
-            elif coupling != "delta":
-                raise ValueError(f"coupling {coupling!r}: 'delta' or 'divergence_free'")
-            if planner != "FFTW_ESTIMATE":
-                _save_wisdom()
+            self.plans = self._make_plans(planner, threads)
+        self._scale = 1.0 / (nx * ny)
         self._scale = 1.0 / (nx * ny)
         if threads > 1:   # the grid kernels share the run's threads with FFTW
             numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
@@ -161,6 +163,39 @@ class FluidSolver:
         self.gx, self.gy, self.lamx, self.lamy = grid.symbols()
         self._factors = {}   # (gamma, delta) -> the solve's per-mode tables
         self.fft_count = [0, 0]  # forward, inverse (for the benchmarks)
+
+
+    def _make_plans(self, planner: str, threads: int) -> str:
+        """Build the transforms; return the plans they use (``shipped <file hash>`` or the FFTW planner)."""
+        if planner == "shipped":
+            pyfftw.forget_wisdom()
+            pyfftw.import_wisdom((shipped_wisdom(), b"", b""))
+            try:
+                self._plan(("FFTW_MEASURE", "FFTW_WISDOM_ONLY"), threads)
+                return f"shipped {hashlib.sha256(shipped_wisdom()).hexdigest()[:12]}"
+            except RuntimeError:   # a grid, thread count or CPU the shipped plans do not cover
+                log.info("no shipped FFTW plans for %d x %d on %d thread(s) here: planning with FFTW_ESTIMATE",
+                         self.grid.nx, self.grid.ny, threads)
+                planner = "FFTW_ESTIMATE"
+        if planner == "FFTW_ESTIMATE":
+            # FFTW's estimate mode takes any wisdom it holds, and measured wisdom depends on timing:
+            # plan from none, so the run's bits do not depend on what this process or the cache planned before
+            pyfftw.forget_wisdom()
+        else:
+            _load_wisdom()
+        self._plan((planner,), threads)
+        if planner != "FFTW_ESTIMATE":
+            _save_wisdom()
+        return planner
+
+    def _plan(self, flags: tuple, threads: int) -> None:
+        kw = dict(flags=flags + ("FFTW_DESTROY_INPUT",), threads=threads)
+        self._fwd = pyfftw.FFTW(self._rhs, self._rhs_hat, axes=(1, 2), direction="FFTW_FORWARD", **kw)
+        self._inv = pyfftw.FFTW(self._rhs_hat, self.u, axes=(1, 2), direction="FFTW_BACKWARD", **kw)
+        self._inv_half = pyfftw.FFTW(self._rhs_hat, self.u_half, axes=(1, 2), direction="FFTW_BACKWARD", **kw)
+        if self.psi is not None:
+            self._g_fwd = pyfftw.FFTW(self._g, self._g_hat, axes=(0, 1), direction="FFTW_FORWARD", **kw)
+            self._psi_inv = pyfftw.FFTW(self._psi_hat, self.psi, axes=(0, 1), direction="FFTW_BACKWARD", **kw)
 
     def solve_factors(self, gamma: float, delta: float) -> tuple:
         """The solve kernel's tables for one (gamma, delta): made on a stage's

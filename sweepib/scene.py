@@ -153,11 +153,13 @@ class MonitorSpec:
 @dataclass(frozen=True)
 class SolverSpec:
     fft_threads: int = _f(1, 1, 64, doc="threads of one run (FFTW and the row-parallel grid kernels)")
-    fft_planner: str = _c("FFTW_ESTIMATE", ("FFTW_ESTIMATE", "FFTW_MEASURE", "FFTW_PATIENT"),
-                          doc="FFTW's planning: ESTIMATE's plans do not depend on timing (it plans without the "
-                              "wisdom cache), so a run gives the same bits in every process; MEASURE and "
-                              "PATIENT time candidate plans and pick differently from process to process "
-                              "(docs/planner.md)")
+    fft_planner: str = _c("shipped", ("shipped", "FFTW_ESTIMATE", "FFTW_MEASURE", "FFTW_PATIENT"),
+                          doc="FFTW's plans: shipped = those measured once for the presets' grids and kept "
+                              "with the package, where FFTW takes them for the run's grid, threads and CPU "
+                              "(else ESTIMATE's; the run's attr fft_plans says which). Shipped and ESTIMATE "
+                              "plans do not depend on timing, so a run gives the same bits in every process; "
+                              "MEASURE and PATIENT time candidate plans and pick differently from process to "
+                              "process (docs/planner.md)")
     coupling: str = _c("delta", ("delta", "divergence_free"),
                        doc="fluid-boundary coupling: delta-kernel interpolation and spreading, or the walls "
                            "moved by the curl of an interpolated stream function (continuously "

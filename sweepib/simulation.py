@@ -260,7 +260,7 @@ class Simulation:
             max_tether_drift=drift,
             lumen_change=float(s["lumen"][-1]) if s.get("lumen") else np.nan,
             tether_ok=int(drift <= self.scene.monitor.tether_ok),
-            fft_forward=m.fluid.fft_count[0], fft_inverse=m.fluid.fft_count[1],
+            fft_forward=m.fluid.fft_count[0], fft_inverse=m.fluid.fft_count[1], fft_plans=m.fluid.plans,
             k_eff=m.k_eff,
             early_stop_tolerance=self.scene.time.early_stop if self.scene.time.early_stop else np.nan,
             early_stopped=int("early_stop_period" in rec.attrs),

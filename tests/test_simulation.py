@@ -8,6 +8,7 @@ import pytest
 
 import sweepib
 from sweepib import cli, io
+from sweepib.model import Model
 from sweepib.scene import load_scene
 from sweepib.signatures import remaining_drift
 from sweepib.simulation import Simulation
@@ -126,27 +127,43 @@ def test_resumed_run_equals_uninterrupted(tmp_path):
         assert float(resumed.u_mean) == float(full.u_mean)
 
 
-def test_a_run_gives_the_same_bits_in_fresh_processes_whatever_the_wisdom_cache_holds(tmp_path):
-    """The default planner's plans do not depend on timing: `standard`'s neuromechanical model, built in two
-    fresh processes, takes 300 steps to the same velocity bits, one with empty FFTW wisdom and one whose cache
-    a FFTW_MEASURE run of the same grid has filled first (FFTW's estimate mode takes any wisdom it is given;
-    under FFTW_MEASURE nearly every fresh process differs: docs/planner.md)."""
+@pytest.mark.parametrize("planner", ["shipped", "FFTW_ESTIMATE"])
+def test_a_run_gives_the_same_bits_in_fresh_processes_whatever_the_wisdom_cache_holds(tmp_path, planner):
+    """Neither the default (shipped) plans nor FFTW_ESTIMATE's depend on timing: `standard`'s neuromechanical
+    model, built in two fresh processes, takes 300 steps to the same velocity bits, one with empty FFTW wisdom
+    and one whose cache a FFTW_MEASURE run of the same grid has filled first (FFTW's estimate mode takes any
+    wisdom it is given; under FFTW_MEASURE nearly every fresh process differs: docs/planner.md). `standard`'s
+    grid is one the plans are shipped for, so the default run must have built them from the shipped file."""
     import subprocess
     import sys
     script = ("import hashlib, sys, sweepib; from sweepib.model import Model; "
               f"m = Model(sweepib.load_scene(r'{SCENES / 'neuromechanical.yaml'}', **{{'grid.nx': 128, "
               "'grid.ny': 80, 'grid.ly': 3.125e-4, 'solver.fft_planner': sys.argv[1]})); "
-              "[m.step() for _ in range(300)]; print(hashlib.sha256(m.fluid.u.tobytes()).hexdigest())")
+              "[m.step() for _ in range(300)]; print(m.fluid.plans.split()[0], "
+              "hashlib.sha256(m.fluid.u.tobytes()).hexdigest())")
 
-    def run(cache, planner="FFTW_ESTIMATE"):
+    def run(cache, planner):
         env = {**os.environ, "SWEEPIB_CACHE": str(tmp_path / cache)}
         out = subprocess.run([sys.executable, "-c", script, planner], env=env, capture_output=True, text=True)
         assert out.returncode == 0, out.stderr[-2000:]
-        return out.stdout.split()[-1]
+        return out.stdout.split()[-2:]
 
     run("measured", "FFTW_MEASURE")
     assert (tmp_path / "measured" / "fftw_wisdom.pkl").exists()
-    assert run("empty") == run("measured")
+    empty, measured = run("empty", planner), run("measured", planner)
+    assert empty == measured and empty[0] == planner
+
+
+def test_a_grid_without_shipped_plans_runs_on_estimated_ones():
+    """104 x 65 is on no shipped list (benchmarks/shipped_plans.py): the default planner falls back to
+    FFTW_ESTIMATE, says so, and gives that planner's bits."""
+    over = {"grid.nx": 104, "grid.ny": 65, "grid.ly": 3.125e-4}
+    models = [Model(_scene("peristalsis", **over, **{"solver.fft_planner": p})) for p in ("shipped", "FFTW_ESTIMATE")]
+    for m in models:
+        for _ in range(50):
+            m.step()
+    assert [m.fluid.plans for m in models] == ["FFTW_ESTIMATE", "FFTW_ESTIMATE"]
+    np.testing.assert_array_equal(models[0].fluid.u, models[1].fluid.u)
 
 
 def test_timed_checkpoints_carry_the_loop_time_across_a_restart(tmp_path):
@@ -192,7 +209,6 @@ def test_step_loop_allocates_nothing_that_grows(mech, tracers, coupling):
     32 KiB) or one beat row of the FHN cable (8 KiB). The window includes
     FHN activations, whose beat bookkeeping used to allocate, and tracers."""
     from sweepib.memory import traced
-    from sweepib.model import Model
 
     def run(steps):
         m = Model(_scene(mech, **{"grid.nx": 64, "grid.ny": 64, "solver.coupling": coupling}))
