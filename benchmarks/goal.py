@@ -9,7 +9,7 @@ numba cache), and keeps the sweep's cube as results/bench/goal-wo.nc with
 the times, the commit and the load average before it as attributes (part
 ``timing``, about 13 minutes on this 2-core machine: a timing, run it
 alone). Part ``roundoff`` runs the same sweep with FFTW's measured plans
-instead of the default estimated ones (sweep `goal-roundoff`, another 9
+instead of the default shipped ones (sweep `goal-roundoff`, another 9
 minutes): the same arithmetic in another order (measured plans differ from
 process to process, docs/planner.md), so what moves is roundoff, grown by
 the flow.
@@ -222,7 +222,7 @@ def analyse(cube, roundoff, ensemble=None) -> str:
             "Each cell against the finest run kept for its scene as `standard` runs it (the same box unless "
             "the reference says full box; 2-period references against the cube's first two periods). Within "
             f"the goal: |u_mean − reference| ≤ {100 * BUDGET_ERR:g} % of max(|reference|, {SMALL_FLOW:g} U).", "",
-            "The last column is the same run under FFTW's measured plans instead of the default estimated ones "
+            "The last column is the same run under FFTW's measured plans, planned afresh, instead of the default shipped ones "
             "(sweep `goal-roundoff`, the same periods compared; measured plans differ from process to process, "
             "docs/planner.md): a difference of roundoff alone, grown by the flow.", "",
             "`over placements` is the error's range over the runs of the same grid with the box moved by "
@@ -259,7 +259,7 @@ def analyse(cube, roundoff, ensemble=None) -> str:
 
 
 def roundoff_sweep() -> dict:
-    """`make sweep-wo`'s sweep as it is, with FFTW's measured plans instead of the default estimated ones:
+    """`make sweep-wo`'s sweep as it is, with FFTW's measured plans instead of the default shipped ones:
     the same arithmetic in another order, so its runs differ from the goal's by roundoff alone."""
     spec = yaml.safe_load((ROOT / "sweeps" / "wo.yaml").read_text())
     scenes = {m: str(ROOT / "sweeps" / path) for m, path in spec["scenes"]["mechanism"].items()}

@@ -415,7 +415,7 @@ def write(rows, cold, warm, skips=()):
              "Measured by `make bench-step` (`benchmarks/step_cost.py`); every number in a row comes",
              "from the same process, side by side. The floor is the 4 forward + 4 inverse real 2D FFTs",
              "the two-stage scheme needs per step, run with the solver's own pyFFTW plans (FFTW_MEASURE here; the",
-             "default FFTW_ESTIMATE steps at 1.03-1.45x of it, docs/planner.md); step / floor is the",
+             "default shipped plans are one FFTW_MEASURE choice, FFTW_ESTIMATE steps at 1.02-1.45x: docs/planner.md); step / floor is the",
              "median over 7 rounds of the ratio of a batch of steps to a batch of floors timed right after it,",
              "so a drifting machine weighs on both (the ms columns are the medians of each). The step is the",
              "delta coupling's; the divergence-free one (the neuromechanical scene's default) adds 2 + 2",

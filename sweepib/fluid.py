@@ -52,7 +52,7 @@ def _load_wisdom() -> None:
             log.warning("ignoring unreadable FFTW wisdom at %s", path)
 
 
-#: FFTW plans measured once for the presets' grids and kept with the package (benchmarks/shipped_plans.py)
+#: FFTW plans measured once for the presets' and ladders' grids, kept with the package (benchmarks/shipped_plans.py)
 SHIPPED_WISDOM = Path(__file__).with_name("fftw_wisdom.txt")
 
 
@@ -148,7 +148,6 @@ class FluidSolver:
         with _WISDOM_LOCK:
             self.plans = self._make_plans(planner, threads)
         self._scale = 1.0 / (nx * ny)
-        self._scale = 1.0 / (nx * ny)
         if threads > 1:   # the grid kernels share the run's threads with FFTW
             numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
             self._solve, self._stage_rhs = kf.spectral_solve_parallel, kf.stage_rhs_parallel
@@ -163,7 +162,6 @@ class FluidSolver:
         self.gx, self.gy, self.lamx, self.lamy = grid.symbols()
         self._factors = {}   # (gamma, delta) -> the solve's per-mode tables
         self.fft_count = [0, 0]  # forward, inverse (for the benchmarks)
-
 
     def _make_plans(self, planner: str, threads: int) -> str:
         """Build the transforms; return the plans they use (``shipped <file hash>`` or the FFTW planner)."""

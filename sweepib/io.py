@@ -171,7 +171,7 @@ def finished_cells(path) -> dict[str, xr.Dataset]:
     cube = read(path)
     sweep_dims = cube.status.dims
     undo = {f"run_{c}": c for c in cube.coords}          # build_cube's renaming of swept names
-    own = ("status", "reason", "job", "scene", *CUBE_ATTRS)
+    own = ("status", "reason", "job", "scene", "fft_plans", *CUBE_ATTRS)
     names = [n for n, v in cube.data_vars.items() if v.dims[:len(sweep_dims)] == sweep_dims
              and len(v.dims) - len(sweep_dims) <= 1 and undo.get(n, n) not in own
              and np.issubdtype(v.dtype, np.number)]   # (an analysis's own labels are not job values)
@@ -192,6 +192,8 @@ def finished_cells(path) -> dict[str, xr.Dataset]:
             cell = cell.isel({dim: np.flatnonzero(has) if dim == "time" else slice(0, last)})
         cell = cell.rename({n: undo[n] for n in cell.data_vars if n in undo})
         cell.attrs = {"status": status, "reason": str(cube.reason[at].values)}
+        if "fft_plans" in cube and str(cube.fft_plans[at].values):
+            cell.attrs["fft_plans"] = str(cube.fft_plans[at].values)
         digest = str(cube.job[at].values)
         if "scene" in cube and str(cube.scene[at].values):
             cell.attrs["scene"] = str(cube.scene[at].values)
@@ -236,6 +238,7 @@ def build_cube(dims, extra, cells, attrs) -> xr.Dataset:
     reason = np.full(shape, "", dtype=object)
     digest = np.full(shape, "", dtype=object)
     scenes = np.full(shape, "", dtype=object)
+    plans = np.full(shape, "", dtype=object)
     scal = {k: np.full(shape, np.nan) for k in CUBE_ATTRS}
     found: dict[str, dict] = {}      # var name -> {index: DataArray}
     var_attrs: dict[str, dict] = {}
@@ -251,6 +254,7 @@ def build_cube(dims, extra, cells, attrs) -> xr.Dataset:
         status[index] = ds.attrs.get("status", "unknown")
         reason[index] = ds.attrs.get("reason", "")
         scenes[index] = ds.attrs.get("scene", "")
+        plans[index] = ds.attrs.get("fft_plans", "")
         for k in CUBE_ATTRS:
             if k in ds.attrs:
                 scal[k][index] = float(ds.attrs[k])
@@ -312,6 +316,9 @@ def build_cube(dims, extra, cells, attrs) -> xr.Dataset:
     if any(scenes.ravel()):   # (cubes gathered before cubes kept them have none)
         data["scene"] = (names, scenes.astype(str), {"long_name": "the job's resolved scene (YAML), as its "
                                                                   "job file holds it"})
+    if any(plans.ravel()):    # (jobs run before runs recorded their plans have none)
+        data["fft_plans"] = (names, plans.astype(str), {
+            "long_name": "the job's FFT plans: shipped <hash of sweepib/fftw_wisdom.txt>, or the FFTW planner"})
     # a run attribute named like a swept key (``dt``) keeps the run's value as ``run_dt``
     data = {(f"run_{k}" if k in coords else k): v for k, v in data.items()}
     attrs = dict(attrs, sweepib_version=__version__)

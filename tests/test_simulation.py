@@ -156,7 +156,7 @@ def test_a_run_gives_the_same_bits_in_fresh_processes_whatever_the_wisdom_cache_
 
 def test_a_grid_without_shipped_plans_runs_on_estimated_ones():
     """104 x 65 is on no shipped list (benchmarks/shipped_plans.py): the default planner falls back to
-    FFTW_ESTIMATE, says so, and gives that planner's bits."""
+    FFTW_ESTIMATE, says so (the run's fft_plans), and gives that planner's bits."""
     over = {"grid.nx": 104, "grid.ny": 65, "grid.ly": 3.125e-4}
     models = [Model(_scene("peristalsis", **over, **{"solver.fft_planner": p})) for p in ("shipped", "FFTW_ESTIMATE")]
     for m in models:
@@ -164,6 +164,11 @@ def test_a_grid_without_shipped_plans_runs_on_estimated_ones():
             m.step()
     assert [m.fluid.plans for m in models] == ["FFTW_ESTIMATE", "FFTW_ESTIMATE"]
     np.testing.assert_array_equal(models[0].fluid.u, models[1].fluid.u)
+    # a run records its plans: here estimated, and on `quick`'s 64 x 40 the shipped file's
+    for (nx, ny), plans in (((104, 65), "FFTW_ESTIMATE"), ((64, 40), "shipped ")):
+        ds = sweepib.simulate(_scene("peristalsis", **{**over, "grid.nx": nx, "grid.ny": ny, "time.periods": 0.01,
+                                                      "solver.fft_planner": "shipped"}))
+        assert ds.attrs["fft_plans"].startswith(plans)
 
 
 def test_timed_checkpoints_carry_the_loop_time_across_a_restart(tmp_path):

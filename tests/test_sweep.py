@@ -204,9 +204,9 @@ def test_gather_builds_the_documented_cube(cube):
     assert ds.u_pulse.dims == ("mechanism", "wo", "pulse")
     assert ds.time.values[0] == 0 and ds.time.values[-1] == pytest.approx(0.05)
     assert ds.time.attrs["long_name"] == "t / T"
-    for name in ("status", "reason", "job", "wall_time", "setup_time", "job_time"):
+    for name in ("status", "reason", "job", "wall_time", "setup_time", "job_time", "fft_plans"):
         assert ds[name].dims == ("mechanism", "wo")
-    assert (ds.status == "ok").all() and (ds.wall_time > 0).all()
+    assert (ds.status == "ok").all() and (ds.wall_time > 0).all() and (ds.fft_plans == "FFTW_ESTIMATE").all()
     assert yaml.safe_load(ds.attrs["sweep"])["grid"] == {"fluid.wo": [1, 2]}
     one = io.read(results / "wo" / "jobs" / f"{str(ds.job.sel(mechanism='impedance', wo=2).values)}.nc")
     assert float(ds.u_mean.sel(mechanism="impedance", wo=2)) == float(one.u_mean)

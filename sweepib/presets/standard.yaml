@@ -1,6 +1,6 @@
 # Preset "standard": the default of `make sweep-wo` / `make sweep-freq`
 # (128 x 80 cells, h = 3.9e-6 m: 9 cells across the tube; 4 periods).
-# Cost: `make sweep-wo` 11.8 min on 2 cores from a fresh clone (docs/goal.md).
+# Cost: `make sweep-wo` 9.2 min on 2 cores from a fresh clone (docs/goal.md).
 # Box cropped to 5e-4 x 3.125e-4 m around the loop (same h): 1.2-1.6x faster
 # per step (docs/performance.md) at |du_mean| <= 1.5 % (docs/skips.md).
 # The delta coupling (peristalsis, impedance) takes Roma et al.'s 3-point
@@ -10,7 +10,7 @@
 # (set in sweeps/scenes/neuromechanical.yaml), whose Peskin kernel the key
 # does not change.
 # Measured u_mean error, `make sweep-wo` against the finest kept run of each
-# cell (docs/goal.md, 2026-12-21; per cell there): this does NOT meet a 5 %
+# cell (docs/goal.md, 2026-12-22; per cell there): this does NOT meet a 5 %
 # budget everywhere: 4 of 21 cells within 5 %, 12 outside, 5 without a
 # converged reference.
 # - peristalsis: +1.5 % (Wo 0.3), +5.3 ... +8.4 % (Wo 0.5-2), +12.7, +20.3 and
@@ -22,8 +22,8 @@
 # - impedance: within 0.005 U at Wo <= 2 (it pumps almost nothing there);
 #   off by 0.012-0.041 U at Wo 4-16.
 # - neuromechanical: -9.6 % (Wo 0.5), -5.2 % (Wo 1); at Wo >= 2 perturbing the
-#   fluid's density by 1e-10 spreads a 4-period mean by 9-49 % on this grid
-#   (1.6-4.5 % on 256 x 160), so one run there holds no 5 % claim.
+#   fluid's density by 1e-10 spreads a 4-period mean by 12-20 % on this grid
+#   (2.1-4.5 % on 256 x 160), so one run there holds no 5 % claim.
 # - time-step error < 0.03 %; peristalsis settles in 1-2 periods (docs/settling.md).
 # 256 x 160 holds peristalsis within 5 % of 384 x 240 at Wo 0.5-8 (not converged
 # itself at Wo >= 4) but takes about 5x as long per run (docs/placement.md), so
