@@ -164,10 +164,11 @@ def test_a_grid_without_shipped_plans_runs_on_estimated_ones():
             m.step()
     assert [m.fluid.plans for m in models] == ["FFTW_ESTIMATE", "FFTW_ESTIMATE"]
     np.testing.assert_array_equal(models[0].fluid.u, models[1].fluid.u)
-    # a run records its plans: here estimated, and on `quick`'s 64 x 40 the shipped file's
-    for (nx, ny), plans in (((104, 65), "FFTW_ESTIMATE"), ((64, 40), "shipped ")):
+    # a run records its plans: here estimated, and on `quick`'s 64 x 40 the shipped file's, on 1 and 2 threads
+    for (nx, ny), threads, plans in (((104, 65), 1, "FFTW_ESTIMATE"), ((64, 40), 1, "shipped "),
+                                     ((64, 40), 2, "shipped ")):
         ds = sweepib.simulate(_scene("peristalsis", **{**over, "grid.nx": nx, "grid.ny": ny, "time.periods": 0.01,
-                                                      "solver.fft_planner": "shipped"}))
+                                                      "solver.fft_planner": "shipped", "solver.fft_threads": threads}))
         assert ds.attrs["fft_plans"].startswith(plans)
 
 
