@@ -2,7 +2,7 @@
 
 FFTW_MEASURE times candidate plans and keeps the fastest, so its choice, and
 with it a run's last bits, changes from process to process; FFTW_ESTIMATE
-picks by rule and gives the same bits everywhere, at 1.0-1.45x the step time
+picks by rule and gives the same bits everywhere, at 1.02-1.45x the step time
 (docs/planner.md). Shipping one measured choice gives both: every process
 that builds its plans from ``sweepib/fftw_wisdom.txt`` (``solver.fft_planner:
 shipped``, the default) gets the plans this script measured, so the same bits,
@@ -11,11 +11,11 @@ at MEASURE's speed. FFTW takes them only for the exact transforms planned here
 other run plans under FFTW_ESTIMATE, and its ``fft_plans`` attribute says so.
 
 Grids: every preset's, the example scenes' (sweeps/scenes/base.yaml), the
-Makefile's `run` (128²) and the ladders of the benchmarks, in the cropped and the full box, each with the vector transforms of
-both couplings and the divergence-free coupling's scalar ones, on 1 and 2
-threads.
+Makefile's `run` (128²) and the benchmarks' ladders in the cropped and the
+full box, each with the vector transforms of both couplings and the
+divergence-free coupling's scalar ones, on 1 and 2 threads.
 
-    .venv/bin/python benchmarks/shipped_plans.py     # a few minutes; a timing, run it alone
+    .venv/bin/python benchmarks/shipped_plans.py     # about 10 s; a timing, run it alone (make fftw-plans)
 
 Rewriting the file changes the bits of every default run on a shipped grid
 (their scene digests do not change): do it only for a new FFTW or a new kind
@@ -39,7 +39,7 @@ THREADS = (1, 2)
 
 
 def grids() -> list[tuple[int, int]]:
-    """(nx, ny) of every preset, the example scenes' base and the cropped ladder, each once."""
+    """(nx, ny) of every preset, the example scenes' base and the ladders, each once."""
     import yaml
     from sweepib.scene import load_scene
     out = []
