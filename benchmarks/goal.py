@@ -106,8 +106,16 @@ def run(jobs: int) -> None:
 # MISS where it is not but falls with the grid (a miss from above only grows), NONE else.
 BOTH, MISS, NONE = "both", "miss", "none"
 MID_REF, MID_512 = "placement-mid-ref.nc", "placement-mid-512.nc"
-FALLING = ("still falling, away from `standard` ({} below 384 x 240 over placements); without the walls' beams "
-           "the wave's limit is about {} U (docs/wo8_limit.md)")
+
+
+def falling(limit: float) -> str:
+    """The note of a cell whose ladder still falls: ``{fall}``, the reference against the next grid down, each in
+    its own box, is filled in by :func:`analyse` (the placement means fall too, docs/placement.md); ``limit`` is
+    the wave's limit without the walls' beams (docs/wo8_limit.md)."""
+    return ("still falling, away from `standard` ({fall:+.1f} % against 384 x 240, each in its own box); "
+            f"without the walls' beams the wave's limit is about {limit} U (docs/wo8_limit.md)")
+
+
 SCATTER = "no finer grid; beats scatter by up to ±30 % about a 4-period mean (docs/placement.md)"
 REFS = {
     ("peristalsis", 0.3): (PERI_600[0.3][0], 2, "600², full box", "", BOTH),
@@ -115,9 +123,9 @@ REFS = {
     ("peristalsis", 1.0): (PERI_600[1.0][0], 2, "600², full box", "", BOTH),
     ("peristalsis", 2.0): ((MID_512, {"mechanism": "peristalsis", "wo": 2.0}), 4, "512 x 320", "", BOTH),
     ("peristalsis", 4.0): (("placement-wo4-512.nc", {"mechanism": "peristalsis", "wo": 4.0}), 4, "512 x 320",
-                           FALLING.format("4.4 %", "2.42"), MISS),
+                           falling(2.42), MISS),
     ("peristalsis", 8.0): ((MID_512, {"mechanism": "peristalsis", "wo": 8.0}), 4, "512 x 320",
-                           FALLING.format("8.3 %", "2.54"), MISS),
+                           falling(2.54), MISS),
     ("peristalsis", 16.0): (PERI_600[16.0][0], 2, "600², full box", "2 periods are a start-up here; the settled "
                             "flow has no converged grid (docs/kernel.md)", BOTH),
     ("impedance", 0.3): (None, 2, "none kept", "no run finer than 128 x 80 kept; at Wo ≤ 1 every grid kept pumps "
@@ -239,6 +247,9 @@ def analyse(cube, roundoff, ensemble=None) -> str:
             where, periods, label, note, claim = REFS[cell]
             run = cube.sel(mechanism=mech, wo=wo)
             u, ref = compared(run, periods), reference_flow(where)
+            if "{fall" in note:
+                coarser = reference_flow((MID_REF, {"mechanism": str(mech), "wo": float(wo)}))
+                note = note.format(fall=100 * (ref / coarser - 1))
             text, within = error_cell(u, ref)
             other = roundoff.sel(mechanism=mech, wo=wo)
             moved = plans_cell(compared(other, periods), u) if str(other.status.values) == "ok" else "–"
