@@ -10,7 +10,7 @@
 # every grid).
 # A preset is a mapping of dotted scene keys, applied on top of the base
 # scene and under the sweep's own `set:` and grid values.
-# Box cropped to 5e-4 x 3.125e-4 m around the loop (same h): 1.2-1.6x faster
+# Box cropped to 5e-4 x 3.125e-4 m around the loop (same h): 1.15-1.6x faster
 # per step (docs/performance.md) at |du_mean| <= 1.5 % (docs/skips.md).
 grid.nx: 64
 grid.ny: 40
