@@ -247,7 +247,7 @@ def analyse(cube, roundoff, ensemble=None) -> str:
             where, periods, label, note, claim = REFS[cell]
             run = cube.sel(mechanism=mech, wo=wo)
             u, ref = compared(run, periods), reference_flow(where)
-            if "{fall" in note:
+            if claim == MISS:   # the ladder still falls: how far from the next grid down (note from falling())
                 coarser = reference_flow((MID_REF, {"mechanism": str(mech), "wo": float(wo)}))
                 note = note.format(fall=100 * (ref / coarser - 1))
             text, within = error_cell(u, ref)
