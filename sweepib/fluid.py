@@ -57,9 +57,11 @@ SHIPPED_WISDOM = Path(__file__).with_name("fftw_wisdom.txt")
 
 
 @functools.cache
-def shipped_wisdom() -> bytes:
-    """The shipped plans, as FFTW's double-precision wisdom text (empty if the file is missing)."""
-    return SHIPPED_WISDOM.read_bytes() if SHIPPED_WISDOM.exists() else b""
+def shipped_wisdom() -> tuple[bytes, str]:
+    """The shipped plans, as FFTW's double-precision wisdom text (empty if the file is missing), and the
+    name runs record for them (``shipped <hash of the file>``)."""
+    text = SHIPPED_WISDOM.read_bytes() if SHIPPED_WISDOM.exists() else b""
+    return text, f"shipped {hashlib.sha256(text).hexdigest()[:12]}"
 
 
 def _save_wisdom() -> None:
@@ -166,11 +168,12 @@ class FluidSolver:
     def _make_plans(self, planner: str, threads: int) -> str:
         """Build the transforms; return the plans they use (``shipped <file hash>`` or the FFTW planner)."""
         if planner == "shipped":
+            text, name = shipped_wisdom()
             pyfftw.forget_wisdom()
-            pyfftw.import_wisdom((shipped_wisdom(), b"", b""))
+            pyfftw.import_wisdom((text, b"", b""))
             try:
                 self._plan(("FFTW_MEASURE", "FFTW_WISDOM_ONLY"), threads)
-                return f"shipped {hashlib.sha256(shipped_wisdom()).hexdigest()[:12]}"
+                return name
             except RuntimeError:   # a grid, thread count or CPU the shipped plans do not cover
                 log.info("no shipped FFTW plans for %d x %d on %d thread(s) here: planning with FFTW_ESTIMATE",
                          self.grid.nx, self.grid.ny, threads)

@@ -154,7 +154,7 @@ class MonitorSpec:
 class SolverSpec:
     fft_threads: int = _f(1, 1, 64, doc="threads of one run (FFTW and the row-parallel grid kernels)")
     fft_planner: str = _c("shipped", ("shipped", "FFTW_ESTIMATE", "FFTW_MEASURE", "FFTW_PATIENT"),
-                          doc="FFTW's plans: shipped = those measured once for the presets' grids and kept "
+                          doc="FFTW's plans: shipped = those measured once for the presets' and ladders' grids, kept "
                               "with the package, where FFTW takes them for the run's grid, threads and CPU "
                               "(else ESTIMATE's; the run's attr fft_plans says which). Shipped and ESTIMATE "
                               "plans do not depend on timing, so a run gives the same bits in every process; "
