@@ -63,6 +63,7 @@ from pages import fmt, kept_cube, parts_parser, write_page  # noqa: E402
 from contraction import REFERENCE as NEURO_600  # noqa: E402  (neuromechanical 600^2, k_muscle auto, 2 periods)
 from kernel import REFERENCES as PERI_600  # noqa: E402  (peristalsis 600^2 u_mean, 2 periods)
 from placement import SMALL_FLOW, ok_placements, pulses  # noqa: E402  (SMALL_FLOW: the 5 % are taken of it below)
+from wo8_limit import limit_without_beams  # noqa: E402
 
 OUT = ROOT / "results" / "bench"
 CUBE = OUT / "goal-wo.nc"
@@ -108,12 +109,11 @@ BOTH, MISS, NONE = "both", "miss", "none"
 MID_REF, MID_512 = "placement-mid-ref.nc", "placement-mid-512.nc"
 
 
-def falling(limit: float) -> str:
-    """The note of a cell whose ladder still falls: ``{fall}``, the reference against the next grid down, each in
-    its own box, is filled in by :func:`analyse` (the placement means fall too, docs/placement.md); ``limit`` is
-    the wave's limit without the walls' beams (docs/wo8_limit.md)."""
-    return ("still falling, away from `standard` ({fall:+.1f} % against 384 x 240, each in its own box); "
-            f"without the walls' beams the wave's limit is about {limit} U (docs/wo8_limit.md)")
+# The note of a cell whose ladder still falls, filled in by :func:`analyse`: ``{fall}``, the reference against the
+# next grid down, each in its own box (the placement means fall too, docs/placement.md), and ``{limit}``, the
+# wave's 4-period limit without the walls' beams from the runs docs/wo8_limit.md fits.
+FALLING = ("still falling, away from `standard` ({fall:+.1f} % against 384 x 240, each in its own box); "
+           "without the walls' beams the wave's limit is about {limit:.2f} U (docs/wo8_limit.md)")
 
 
 SCATTER = "no finer grid; beats scatter by up to ±30 % about a 4-period mean (docs/placement.md)"
@@ -123,9 +123,9 @@ REFS = {
     ("peristalsis", 1.0): (PERI_600[1.0][0], 2, "600², full box", "", BOTH),
     ("peristalsis", 2.0): ((MID_512, {"mechanism": "peristalsis", "wo": 2.0}), 4, "512 x 320", "", BOTH),
     ("peristalsis", 4.0): (("placement-wo4-512.nc", {"mechanism": "peristalsis", "wo": 4.0}), 4, "512 x 320",
-                           falling(2.42), MISS),
+                           FALLING, MISS),
     ("peristalsis", 8.0): ((MID_512, {"mechanism": "peristalsis", "wo": 8.0}), 4, "512 x 320",
-                           falling(2.54), MISS),
+                           FALLING, MISS),
     ("peristalsis", 16.0): (PERI_600[16.0][0], 2, "600², full box", "2 periods are a start-up here; the settled "
                             "flow has no converged grid (docs/kernel.md)", BOTH),
     ("impedance", 0.3): (None, 2, "none kept", "no run finer than 128 x 80 kept; at Wo ≤ 1 every grid kept pumps "
@@ -247,9 +247,9 @@ def analyse(cube, roundoff, ensemble=None) -> str:
             where, periods, label, note, claim = REFS[cell]
             run = cube.sel(mechanism=mech, wo=wo)
             u, ref = compared(run, periods), reference_flow(where)
-            if claim == MISS:   # the ladder still falls: how far from the next grid down (note from falling())
+            if claim == MISS:   # the ladder still falls: how far from the next grid down, and to where
                 coarser = reference_flow((MID_REF, {"mechanism": str(mech), "wo": float(wo)}))
-                note = note.format(fall=100 * (ref / coarser - 1))
+                note = note.format(fall=100 * (ref / coarser - 1), limit=limit_without_beams(float(wo)))
             text, within = error_cell(u, ref)
             other = roundoff.sel(mechanism=mech, wo=wo)
             moved = plans_cell(compared(other, periods), u) if str(other.status.values) == "ok" else "–"

@@ -234,17 +234,11 @@ def fit_table(points, lo) -> str:
     return "\n".join(lines)
 
 
-def periods_section(title, cube, sweep, plain, plain_name) -> list:
-    """A sweep's runs at offset 0.77 h (``cube`` over nx) period by period against the offset-0 runs ``plain``
-    ({nx: run}), and the first-order fit of their first and second periods (given both offsets on 2 grids or
-    more)."""
-    if cube is None:
-        return []
-    head = ("| grid | offset 0.77 h: per-period u/U | offset 0: per-period u/U | period 2, offset 0.77 against "
-            "offset 0 | dt (s) | wall (s) |")
-    page = ["", f"## {title}", "", f"Sweep `{sweep}` against {plain_name}:", "",
-            head, "|" + "---|" * (head.count("|") - 1)]
-    points, first, later = [], [], []
+def period_points(cube, plain):
+    """The table rows of the runs at offset 0.77 h (``cube`` over nx) against those at offset 0 (``plain``,
+    {nx: run}), and their (nx, offset, u/U) points of the second period and of the first, and for each offset-0
+    grid from PERIODS_FIT_FROM up how far its later periods lie from its second."""
+    rows, points, first, later = [], [], [], []
     for n in sorted(cube.nx.values):
         x, zero = cube.sel(nx=n).squeeze(), plain.get(int(n))
         p0 = pulses(zero.squeeze()) if zero is not None and ok(zero.squeeze()) else None
@@ -254,25 +248,81 @@ def periods_section(title, cube, sweep, plain, plain_name) -> list:
             if n >= PERIODS_FIT_FROM:
                 later.append(max((abs(v / p0[1] - 1) for v in p0[2:]), default=None))
         if not ok(x):
-            page.append(f"| {int(n)} x {int(n) * 5 // 8} | {x.status.values}{': ' if x.reason.values else ''}"
+            rows.append(f"| {int(n)} x {int(n) * 5 // 8} | {x.status.values}{': ' if x.reason.values else ''}"
                         f"{x.reason.values} | {'–' if p0 is None else ', '.join(f'{v:.3f}' for v in p0)} | | | |")
             continue
         p = pulses(x)
         points.append((int(n), 0.77, p[1]))
         first.append((int(n), 0.77, p[0]))
-        page.append(f"| {int(n)} x {int(n) * 5 // 8} | {', '.join(f'{v:.3f}' for v in p)} | "
+        rows.append(f"| {int(n)} x {int(n) * 5 // 8} | {', '.join(f'{v:.3f}' for v in p)} | "
                     f"{'–' if p0 is None else ', '.join(f'{v:.3f}' for v in p0)} | "
                     f"{'–' if p0 is None else against(p[1], p0[1])} | {float(x.dt):.3g} | {float(x.wall_time):.0f} |")
-    lo = PERIODS_FIT_FROM
-    if any(len({n for n, o, _ in points if o == off and n >= lo}) < 2 for off in (0.0, 0.77)):
+    return rows, points, first, later
+
+
+def periods_section(title, cube, sweep, plain, plain_name) -> list:
+    """A sweep's runs at offset 0.77 h (``cube`` over nx) period by period against the offset-0 runs ``plain``
+    ({nx: run}), and the first-order fit of their first and second periods (given both offsets on 2 grids or
+    more)."""
+    if cube is None:
+        return []
+    head = ("| grid | offset 0.77 h: per-period u/U | offset 0: per-period u/U | period 2, offset 0.77 against "
+            "offset 0 | dt (s) | wall (s) |")
+    rows, points, first, later = period_points(cube, plain)
+    page = ["", f"## {title}", "", f"Sweep `{sweep}` against {plain_name}:", "",
+            head, "|" + "---|" * (head.count("|") - 1)] + rows
+    fits = period_limits(first, points)
+    if fits is None:
         return page
-    L1, L2 = (first_order_fit(pts, lo, max(n for n, *_ in pts))[0] for pts in (first, points))
+    L1, L2 = fits
+    lo = PERIODS_FIT_FROM
     tail = (f"With periods 3 and 4 as period 2 (the offset-0 runs: within {max(later):.1%}), a 4-period "
-            f"u_mean's limit is (L1 + 3 L2) / 4 = {(L1 + 3 * L2) / 4:.3f} U."
+            f"u_mean's limit is (L1 + 3 L2) / 4 = {four_period_limit(L1, L2):.3f} U."
             if later and None not in later else f"A 2-period u_mean's limit is (L1 + L2) / 2 = {(L1 + L2) / 2:.3f} U.")
     return page + ["", "Of the second period:", "", fit_table(points, lo), "",
                    f"The same fit of the first period over every grid from {lo} x {lo * 5 // 8}: L = {L1:.3f} U. "
                    + tail]
+
+
+def period_limits(first, second):
+    """(L1, L2): the first-order grid limits of the first and second periods' u/U from their (nx, offset, u)
+    points, fitted over the grids from PERIODS_FIT_FROM up; None without 2 such grids at each offset."""
+    lo = PERIODS_FIT_FROM
+    if any(len({n for n, o, _ in second if o == off and n >= lo}) < 2 for off in (0.0, 0.77)):
+        return None
+    return tuple(first_order_fit(pts, lo, max(n for n, *_ in pts))[0] for pts in (first, second))
+
+
+def four_period_limit(L1, L2) -> float:
+    """A 4-period u_mean's limit with periods 3 and 4 as period 2."""
+    return (L1 + 3 * L2) / 4
+
+
+def two_period_runs(wo: float):
+    """The two-period runs without beams at Wo 8 or 4, as `periods_section` takes them: (title, cube at offset
+    0.77 h, sweep, {nx: run at offset 0}, the latter's name); None where the cube is not kept."""
+    if wo == WO:
+        plain = cube_of(LADDERS["no-beams"])
+        return ("Two periods, no beams", cube_of(SWEEPS["full"]), SWEEPS["full"]["name"],
+                {int(n): plain.sel(nx=n) for n in plain.nx.values},
+                "the ladder without beams (sweep `wo8-no-beams`, docs/wo8_ladder.md)")
+    wo4 = cube_of(SWEEPS["full-wo4"])
+    if wo != 4.0 or wo4 is None:
+        return None
+    return (f"Two periods at Wo = {wo:g}, no beams", wo4.sel(wall_offset=[0.77]), SWEEPS["full-wo4"]["name"],
+            {int(n): wo4.sel(nx=n, wall_offset=0.0) for n in wo4.nx.values}, "the same sweep's walls at their points")
+
+
+def limit_without_beams(wo: float):
+    """The wave's 4-period u_mean limit without the walls' beams at Wo 8 or 4 from the kept two-period runs
+    (periods 3 and 4 as period 2: at Wo 8 the offset-0 runs show it, at Wo 4 the runs with beams of
+    docs/placement.md); None where those runs are not kept."""
+    runs = two_period_runs(wo)
+    if runs is None or runs[1] is None:
+        return None
+    _, points, first, _ = period_points(runs[1], runs[3])
+    fits = period_limits(first, points)
+    return None if fits is None else four_period_limit(*fits)
 
 
 def main():
@@ -296,15 +346,10 @@ def main():
     fits = dict(sorted(fits.items()))
     lims = limits(fits)
     page += across_wo_section(fits, lims) + coarse_section(lims)
-    plain = cube_of(LADDERS["no-beams"])
-    page += periods_section("Two periods, no beams", cube_of(SWEEPS["full"]), SWEEPS["full"]["name"],
-                            {int(n): plain.sel(nx=n) for n in plain.nx.values},
-                            "the ladder without beams (sweep `wo8-no-beams`, docs/wo8_ladder.md)")
-    wo4 = cube_of(SWEEPS["full-wo4"])
-    if wo4 is not None:
-        page += periods_section("Two periods at Wo = 4, no beams", wo4.sel(wall_offset=[0.77]),
-                                SWEEPS["full-wo4"]["name"], {int(n): wo4.sel(nx=n, wall_offset=0.0) for n in wo4.nx.values},
-                                "the same sweep's walls at their points")
+    for wo in (WO, 4.0):
+        runs = two_period_runs(wo)
+        if runs is not None:
+            page += periods_section(*runs)
     page += periods_section("Two periods, the SPEC's walls (with beams)", cube_of(SWEEPS["beams"]),
                             SWEEPS["beams"]["name"], dict(central_runs()),
                             "the default ladder (docs/placement.md's own-box runs)")
