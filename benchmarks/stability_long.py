@@ -8,10 +8,11 @@ while peristalsis did not. This check reproduces that regime cheaply: at
 the default k_beam (k_eff = A_BEAM k_beam / h^4). Each mechanism runs to
 0.6 T (past the failures and the pinch's peak at 0.5 T) at several
 fixed steps (fractions of the tethered-wall law) and with `dt: auto`;
-results in docs/stability_long.md and
-results/bench/stability_long.nc.
+results in docs/stability_long.md, results/bench/stability_long.nc (the
+fixed steps) and results/bench/stability_long_auto.nc.
 
     .venv/bin/python benchmarks/stability_long.py [--jobs 1]
+    .venv/bin/python benchmarks/stability_long.py --analyse-only
 """
 from __future__ import annotations
 
@@ -25,11 +26,15 @@ sys.path.insert(0, str(ROOT))
 import sweepib  # noqa: E402
 from sweepib import io  # noqa: E402
 from sweepib.model import Model  # noqa: E402
-from sweepib.stability import A_BEAM, A_BEAM_PASSIVE, stable_dt  # noqa: E402
+from sweepib.stability import A_BEAM, A_BEAM_DF, A_BEAM_PASSIVE, stable_dt  # noqa: E402
 from sweepib.sweep import gather, run_sweep  # noqa: E402
 
 OUT = ROOT / "results" / "bench" / "stability_long"
+KEPT = [ROOT / "results" / "bench" / f"stability_long{part}.nc" for part in ("", "_auto")]   # fixed steps, auto
 SAFETY = [0.6, 0.45, 0.3]   # fractions of the tethered-wall law
+# the law's beam weights are the delta coupling's; the divergence-free one (the neuromechanical scene's
+# default) weighs every beam A_BEAM_DF, measured by 200-step probes only: its `auto` is checked here too
+COUPLINGS = ["delta", "divergence_free"]
 
 
 SCENES = {m: str(ROOT / "benchmarks" / "scenes" / f"{m}.yaml") for m in ("peristalsis", "impedance", "neuromechanical")}
@@ -46,41 +51,65 @@ def specs(nx: int, k_beam: float, law: float):
     common = {"grid.nx": nx, "grid.ny": nx, "fluid.wo": 1.0, "time.periods": 0.6,
               "structure.k_beam": k_beam, "outputs.boundary": False}
     fixed = {"name": f"beam_{nx}_fixed", "scenes": {"mechanism": SCENES}, "set": common,
-             "grid": {"time.dt": [round(s * law, 12) for s in SAFETY]}}
-    auto = {"name": f"beam_{nx}_auto", "scenes": {"mechanism": SCENES}, "set": common}
+             "grid": {"time.dt": [round(s * law, 12) for s in SAFETY], "solver.coupling": COUPLINGS}}
+    auto = {"name": f"beam_{nx}_auto", "scenes": {"mechanism": SCENES}, "set": common,
+            "grid": {"solver.coupling": COUPLINGS}}
     return fixed, auto
 
 
+def step_taken(cube):
+    """The step each run took, s (a swept dt is a coordinate and the step taken ``run_dt``)."""
+    return cube.run_dt if "run_dt" in cube else cube.dt
+
+
 def main():
-    ap = argparse.ArgumentParser()
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--nx", type=int, default=256)
+    ap.add_argument("--analyse-only", action="store_true", help="rebuild the page from the kept cubes")
     args = ap.parse_args()
     factor = (512 / args.nx) ** 4     # the beam term of 512^2 with the default k_beam
     k_beam = 1e-17 * factor
     law = tethered_law(args.nx, k_beam)
-    fixed, auto = specs(args.nx, k_beam, law)
-    cubes = []
-    for sp in (fixed, auto):
-        run_sweep(sp, results=OUT, n_jobs=args.jobs)
-        cubes.append(io.read(gather(sp, results=OUT)))
-    io.write(cubes[0], ROOT / "results" / "bench" / "stability_long.nc")
+    if args.analyse_only:
+        cubes = [io.read(nc) for nc in KEPT]
+    else:
+        cubes = []
+        for sp, nc in zip(specs(args.nx, k_beam, law), KEPT):
+            run_sweep(sp, results=OUT, n_jobs=args.jobs)
+            cubes.append(io.read(gather(sp, results=OUT)))
+            io.write(cubes[-1], nc)
     lines = ["# Long-horizon check of dt: auto where beams set the step", "",
              f"Command: `.venv/bin/python benchmarks/stability_long.py --nx {args.nx}`. {args.nx}² with "
              f"k_beam = {k_beam:.3g} N m (x{factor:g}): the law's beam term equals that of 512² with the "
              "default walls. Wo = 1, f = 1 Hz, from rest to t/T = 0.6. 'x law' is the step over the law with "
              f"A_BEAM = {A_BEAM} for every wall ({law:.3g} s, the law before A_BEAM_PASSIVE); 'auto' is "
              f"`dt: auto` now (A_BEAM_PASSIVE = {A_BEAM_PASSIVE} where beam points are untethered).", "",
-             "| mechanism | step | dt (s) | status | reason | t/T at failure | steps |", "|---|---|---|---|---|---|---|"]
-    rows = [(c.sel(mechanism=m, dt=d), f"{float(d) / law:.2f} x law") for c in cubes[:1]
-            for m in c.mechanism.values for d in c.dt.values]
-    rows += [(cubes[1].sel(mechanism=m), "auto") for m in cubes[1].mechanism.values]
-    for c, label in sorted(rows, key=lambda r: str(r[0].mechanism.values)):
+             f"Under the divergence-free coupling every beam weighs A_BEAM_DF = {A_BEAM_DF} instead, so there "
+             "'x law' steps are not fractions of its own law.", "",
+             "| coupling | mechanism | step | dt (s) | status | reason | t/T at failure | steps |",
+             "|---|---|---|---|---|---|---|---|"]
+    rows = [(c.sel(mechanism=m, dt=d, coupling=k), f"{float(d) / law:.2f} x law") for c in cubes[:1]
+            for m in c.mechanism.values for d in c.dt.values for k in c.coupling.values]
+    rows += [(cubes[1].sel(mechanism=m, coupling=k), "auto") for m in cubes[1].mechanism.values
+             for k in cubes[1].coupling.values]
+    for c, label in sorted(rows, key=lambda r: (str(r[0].coupling.values), str(r[0].mechanism.values))):
         failed = str(c.status.values) != "ok"
-        dt = float(c.run_dt if "run_dt" in c else c.dt)   # the step taken (a swept dt renames it)
+        dt = float(step_taken(c))
         end = int(c.steps) * dt                           # t/T reached (f = 1 Hz)
-        lines.append(f"| {c.mechanism.values} | {label} | {dt:.3g} | {c.status.values} | "
+        lines.append(f"| {c.coupling.values} | {c.mechanism.values} | {label} | {dt:.3g} | {c.status.values} | "
                      f"{c.reason.values} | {f'{end:.3f}' if failed else ''} | {int(c.steps)} |")
+    lines += ["", "Per coupling, `auto` against the fixed steps of the same mechanism (the smallest fixed step "
+              "that diverged over `auto`'s step; none diverged where it says –):", ""]
+    for k in cubes[1].coupling.values:
+        auto, fixed = cubes[1].sel(coupling=k), cubes[0].sel(coupling=k)
+        ratios = []
+        for m in auto.mechanism.values:
+            bad = step_taken(fixed.sel(mechanism=m)).where(fixed.sel(mechanism=m).status != "ok")
+            ratios.append(f"{m} " + (f"{float(bad.min()) / float(step_taken(auto.sel(mechanism=m))):.2f}x"
+                                     if bad.notnull().any() else "–"))
+        lines.append(f"- {k}: `auto` ran to t/T = 0.6 for {int((auto.status == 'ok').sum())} of "
+                     f"{auto.mechanism.size} mechanisms; " + ", ".join(ratios) + ".")
     (ROOT / "docs" / "stability_long.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 

@@ -56,7 +56,9 @@ A_MUSCLE = 0.45   # an envelope, not a fit: see docs/stability.md
 # weigh 13-14x more (the 200-step bisection from rest at 384^2 and 512^2,
 # peristalsis and neuromechanical alike, limit 1.65e-5 s / 8.2e-6 s where the
 # delta law gives 3.75e-5 / 2.96e-5; tethers and springs as before:
-# docs/coupling.md). A_BEAM_DF = 14 replaces both beam weights there.
+# docs/coupling.md). A_BEAM_DF = 14 replaces both beam weights there; at 256^2
+# with k_beam x 16 its `auto` ran every mechanism to 0.6 T, and 1.78 x it
+# diverged within 45 steps (docs/stability_long.md).
 A_BEAM_DF = 14.0
 # A point's force reaches its own velocity through the kernel's squared
 # weights, (sum phi^2)^2 in 2D: 9/64 for the 4-point kernels (cosine and
