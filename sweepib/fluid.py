@@ -24,7 +24,6 @@ import pickle
 import threading
 from pathlib import Path
 
-import numba
 import numpy as np
 import pyfftw
 
@@ -85,8 +84,9 @@ class FluidSolver:
         ``skew`` (the skew-symmetric central difference) or ``upwind3``
         (third-order upwind, kept to measure the first's grid error).
     threads : int
-        FFTW threads; above 1 the advection and Fourier-update kernels run
-        row-parallel on as many numba threads.
+        FFTW threads. The grid kernels stay serial: row-parallel ones on
+        numba's threads gained nothing on 2 cores and, beside FFTW's own
+        threads, made a step up to 24x slower (docs/threads.md).
     planner : str
         ``shipped``: the plans kept with the package (``SHIPPED_WISDOM``),
         where FFTW takes them for this grid, thread count and CPU, else
@@ -150,17 +150,11 @@ class FluidSolver:
         with _WISDOM_LOCK:
             self.plans = self._make_plans(planner, threads)
         self._scale = 1.0 / (nx * ny)
-        if threads > 1:   # the grid kernels share the run's threads with FFTW
-            numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
-            self._solve, self._stage_rhs = kf.spectral_solve_parallel, kf.stage_rhs_parallel
-            self._potential = kf.potential_solve_parallel
-        else:
-            self._solve, self._stage_rhs = kf.spectral_solve, kf.stage_rhs
-            self._potential = kf.potential_solve
+        self._solve, self._stage_rhs, self._potential = kf.spectral_solve, kf.stage_rhs, kf.potential_solve
         if advection_form not in ("skew", "upwind3"):
             raise ValueError(f"advection_form {advection_form!r}: 'skew' or 'upwind3'")
         if advection and advection_form == "upwind3":
-            self._stage_rhs = kf.stage_rhs_upwind3_parallel if threads > 1 else kf.stage_rhs_upwind3
+            self._stage_rhs = kf.stage_rhs_upwind3
         self.gx, self.gy, self.lamx, self.lamy = grid.symbols()
         self._factors = {}   # (gamma, delta) -> the solve's per-mode tables
         self.fft_count = [0, 0]  # forward, inverse (for the benchmarks)

@@ -152,7 +152,7 @@ class MonitorSpec:
 
 @dataclass(frozen=True)
 class SolverSpec:
-    fft_threads: int = _f(1, 1, 64, doc="threads of one run (FFTW and the row-parallel grid kernels)")
+    fft_threads: int = _f(1, 1, 64, doc="FFTW threads of one run (the grid kernels are serial: docs/threads.md)")
     fft_planner: str = _c("shipped", ("shipped", "FFTW_ESTIMATE", "FFTW_MEASURE", "FFTW_PATIENT"),
                           doc="FFTW's plans: shipped = those measured once for the presets' and ladders' grids, kept "
                               "with the package, where FFTW takes them for the run's grid, threads and CPU "

@@ -195,7 +195,7 @@ def test_coupling_must_be_known(bad):
         load_scene(SCENES / "peristalsis.yaml", **{"solver.coupling": bad})
 
 
-def test_potential_solve_matches_its_reference_serial_and_parallel():
+def test_potential_solve_matches_its_reference():
     from sweepib.kernels import fluid as kf
 
     rng = np.random.default_rng(5)
@@ -206,10 +206,9 @@ def test_potential_solve_matches_its_reference_serial_and_parallel():
     g_hat = rng.normal(size=shape) + 1j * rng.normal(size=shape)
     fbar, n = np.array([0.4, -0.7]), g.nx * g.ny
     w, psi, mean = kf.potential_solve_reference(r_hat, g_hat, fbar, gx, gy, lamx, lamy, 3.0, 0.5, g.h, n)
-    for kernel in (kf.potential_solve, kf.potential_solve_parallel):
-        r, p, m = r_hat.copy(), np.zeros(shape, complex), np.zeros(2)
-        kernel(r.view(np.float64), g_hat.copy().view(np.float64), p.view(np.float64), gx, gy,
-               *kf.solve_factors(gx, gy, lamx, lamy, 3.0, 0.5, 1.0 / n, g.h), 1.0 / n, fbar, True, m)
-        np.testing.assert_allclose(r, w / n, rtol=1e-12, atol=1e-14)
-        np.testing.assert_allclose(p, psi / n, rtol=1e-12, atol=1e-14)
-        np.testing.assert_allclose(m, mean, rtol=1e-12)
+    r, p, m = r_hat.copy(), np.zeros(shape, complex), np.zeros(2)
+    kf.potential_solve(r.view(np.float64), g_hat.copy().view(np.float64), p.view(np.float64), gx, gy,
+                       *kf.solve_factors(gx, gy, lamx, lamy, 3.0, 0.5, 1.0 / n, g.h), 1.0 / n, fbar, True, m)
+    np.testing.assert_allclose(r, w / n, rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(p, psi / n, rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(m, mean, rtol=1e-12)

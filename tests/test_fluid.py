@@ -1,4 +1,9 @@
 """Fluid solver: Taylor-Green decay, temporal order, exact discrete projection."""
+import os
+import subprocess
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -164,28 +169,33 @@ def test_pressure_balances_a_gradient_force():
     assert np.abs(p - (-phi + phi.mean())).max() < 1e-10
 
 
-def test_row_parallel_kernels_match_the_serial_ones_exactly():
-    """A 2-thread run uses row-parallel copies of the grid kernels; rows are
-    independent, so the results must be bit-identical."""
-    rng = np.random.default_rng(3)
-    ny, nx = 24, 20
-    u = rng.normal(size=(2, ny, nx))
-    a, b = np.empty_like(u), np.empty_like(u)
-    kf.stage_rhs(u[::-1].copy(), u, 2.0, 0.3, True, 3.0, 0.2, a)
-    kf.stage_rhs_parallel(u[::-1].copy(), u, 2.0, 0.3, True, 3.0, 0.2, b)
-    assert np.array_equal(a, b)
-    kf.stage_rhs_upwind3(u[::-1].copy(), u, 2.0, 0.3, True, 3.0, 0.2, a)
-    kf.stage_rhs_upwind3_parallel(u[::-1].copy(), u, 2.0, 0.3, True, 3.0, 0.2, b)
-    assert np.array_equal(a, b)
-    gx, gy, lx, ly = Grid(nx, ny, nx * 0.3, ny * 0.3).symbols()
-    nk = nx // 2 + 1
-    r = rng.normal(size=(2, ny, nk)) + 1j * rng.normal(size=(2, ny, nk))
-    outs = []
-    for kernel in (kf.spectral_solve, kf.spectral_solve_parallel):
-        o = r.copy()
-        kernel(o.view(np.float64), gx, gy, *kf.solve_factors(gx, gy, lx, ly, 3.0, 0.2, 0.5))
-        outs.append(o)
-    assert np.array_equal(outs[0], outs[1])
+# A 2-thread neuromechanical run (the divergence-free coupling: every grid kernel) steps, then prints the
+# threading layer numba started ("none" if no parallel numba code ran).
+_TWO_THREADS = """
+import numba
+import sweepib
+from sweepib.model import Model
+m = Model(sweepib.load_scene("sweeps/scenes/neuromechanical.yaml", **{"grid.nx": 64, "grid.ny": 64,
+                                                                      "solver.fft_threads": 2}))
+for _ in range(5):
+    m.step()
+try:
+    print(numba.threading_layer())
+except ValueError:
+    print("none")
+"""
+
+
+def test_a_two_thread_run_starts_no_numba_threads_beside_fftws(tmp_path):
+    """FFTW's threads and numba's (row-parallel grid kernels) on 2 cores made
+    2-thread steps 5-24x slower than serial kernels beside FFTW
+    (docs/threads.md), so a run's threads are FFTW's alone. An empty numba
+    cache: cached serial code under a parallel kernel's name must not hide one."""
+    out = subprocess.run([sys.executable, "-c", _TWO_THREADS], cwd=Path(__file__).resolve().parents[1],
+                         env={**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}, capture_output=True, text=True,
+                         timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.split()[-1] == "none"
 
 
 @pytest.mark.parametrize("form", ["skew", "upwind3"])

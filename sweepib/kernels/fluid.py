@@ -189,16 +189,14 @@ def _stage_rhs_upwind3(ua, u, rho, h, with_advection, alpha, beta, out):
                     u[c, j, ip] + u[c, j, im] + u[c, jp, i] + u[c, jm, i] - 4.0 * u[c, j, i])
 
 
-# Each kernel twice: serial (prange runs as range), and row-parallel for a
-# run that asks for more than one thread (same results: no reductions).
+# The kernels are serial: on 2 cores row-parallel copies gained nothing and,
+# beside FFTW's threads, made 2-thread steps up to 24x slower (docs/threads.md).
+# prange marks the rows as independent for benchmarks/threads.py, which
+# compiles parallel copies; in a serial njit it runs as range.
 stage_rhs = njit(cache=True)(_stage_rhs)
-stage_rhs_parallel = njit(cache=True, parallel=True)(_stage_rhs)
 stage_rhs_upwind3 = njit(cache=True)(_stage_rhs_upwind3)
-stage_rhs_upwind3_parallel = njit(cache=True, parallel=True)(_stage_rhs_upwind3)
 spectral_solve = njit(cache=True)(_spectral_solve)
-spectral_solve_parallel = njit(cache=True, parallel=True)(_spectral_solve)
 potential_solve = njit(cache=True)(_potential_solve)
-potential_solve_parallel = njit(cache=True, parallel=True)(_potential_solve)
 
 
 @njit(cache=True)
