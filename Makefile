@@ -58,11 +58,12 @@ bench-stability: $(STAMP)
 ## one step against the FFT floor and a NumPy step, 128-600^2, 1 and 2 threads -> docs/performance.md;
 ## a stage with the Fourier solve fused into FFTW's 1D passes against the solver's own -> docs/fused_solve.md;
 ## the step under FFTW_ESTIMATE and the shipped plans against FFTW_MEASURE, and whether each gives the same bits in fresh processes
-## -> docs/planner.md
+## -> docs/planner.md; what a second thread buys one run, and row-parallel grid kernels beside FFTW -> docs/threads.md
 bench-step: $(STAMP)
 	$(BIN)/python benchmarks/step_cost.py
 	$(BIN)/python benchmarks/fused_solve.py
 	$(BIN)/python benchmarks/planner.py
+	$(BIN)/python benchmarks/threads.py
 
 ## run time against error: grid/dt ladders, Wo extremes, skips -> docs/accuracy.md, docs/skips.md (resumable)
 bench-accuracy: $(STAMP)

@@ -21,7 +21,7 @@ ROOT = Path(__file__).resolve().parents[1]
 KEPT = ["docs/accuracy.md", "docs/coupling.md", "docs/skips.md", "docs/settling.md", "docs/stability.md",
         "docs/contraction.md", "docs/wall_offset.md", "docs/fused_solve.md", "docs/kernel.md",
         "docs/stability_defaults.md", "docs/stability_long.md", "docs/placement.md", "docs/wo8_ladder.md", "docs/stability_steep.md",
-        "docs/wo8_limit.md", "docs/planner.md", "docs/goal.md",
+        "docs/wo8_limit.md", "docs/planner.md", "docs/threads.md", "docs/goal.md",
         "results/reference/README.md"]
 ANALYSES = [["accuracy.py", "--analyse-only"], ["coupling.py", "--analyse-only"],
             ["settling.py", "--analyse-only"], ["stability.py", "--render"], ["contraction.py", "--analyse-only"],
@@ -29,7 +29,8 @@ ANALYSES = [["accuracy.py", "--analyse-only"], ["coupling.py", "--analyse-only"]
             ["stability_defaults.py", "--render"], ["stability_long.py", "--analyse-only"],
             ["placement.py", "--analyse-only"],
             ["wo8_ladder.py", "--analyse-only"], ["stability_steep.py", "--analyse-only"],
-            ["wo8_limit.py", "--analyse-only"], ["planner.py", "--analyse-only"], ["goal.py", "--analyse-only"]]
+            ["wo8_limit.py", "--analyse-only"], ["planner.py", "--analyse-only"], ["threads.py", "--analyse-only"],
+            ["goal.py", "--analyse-only"]]
 
 
 def tracked_files():
