@@ -306,8 +306,8 @@ def two_period_runs(wo: float):
         return ("Two periods, no beams", cube_of(SWEEPS["full"]), SWEEPS["full"]["name"],
                 {int(n): plain.sel(nx=n) for n in plain.nx.values},
                 "the ladder without beams (sweep `wo8-no-beams`, docs/wo8_ladder.md)")
-    wo4 = cube_of(SWEEPS["full-wo4"])
-    if wo != 4.0 or wo4 is None:
+    wo4 = cube_of(SWEEPS["full-wo4"]) if wo == 4.0 else None
+    if wo4 is None:
         return None
     return (f"Two periods at Wo = {wo:g}, no beams", wo4.sel(wall_offset=[0.77]), SWEEPS["full-wo4"]["name"],
             {int(n): wo4.sel(nx=n, wall_offset=0.0) for n in wo4.nx.values}, "the same sweep's walls at their points")

@@ -190,7 +190,7 @@ def _stage_rhs_upwind3(ua, u, rho, h, with_advection, alpha, beta, out):
 
 
 # The kernels are serial: on 2 cores row-parallel copies gained nothing and,
-# beside FFTW's threads, made 2-thread steps up to 24x slower (docs/threads.md).
+# beside FFTW's threads, made 2-thread steps 6.5-29x slower (docs/threads.md).
 # prange marks the rows as independent for benchmarks/threads.py, which
 # compiles parallel copies; in a serial njit it runs as range.
 stage_rhs = njit(cache=True)(_stage_rhs)
