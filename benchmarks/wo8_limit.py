@@ -30,8 +30,8 @@ mechanism's; docs/wo8_ladder.md) but in the last part, grids n x 5n/8:
 - ``proxy-across-wo``: the same at the other Wo of `make sweep-wo`'s extremes
   and middle (0.3, 1, 2, 16): where does the first-order error appear?
   Sweep `wo-limit-proxy`.
-- ``full-wo4``: 2 periods at Wo = 4, offsets 0 and 0.77 h on 384 x 240 and
-  512 x 320, 0 on 640 x 400: does the second period fall as the first
+- ``full-wo4``: 2 periods at Wo = 4, offsets 0 and 0.77 h on 384 x 240,
+  512 x 320 and 640 x 400: does the second period fall as the first
   quarter does?
   Sweep `wo4-limit-offset`.
 - ``coarse-across-wo``: the same on the cheap grids (128 x 80 to 256 x 160)
@@ -92,8 +92,7 @@ SWEEPS = {"proxy": _offsets("wo8-limit-proxy", PROXY_GRIDS, 0.25, OFFSETS),
 ACROSS_WO = (16.0, 2.0, 1.0, 0.3)
 SWEEPS["proxy-across-wo"] = _offsets("wo-limit-proxy", PROXY_GRIDS[1:5], 0.25, (0.0, 0.77), wo=ACROSS_WO)
 # two periods at Wo = 4, both offsets: does the second period fall as the first quarter does?
-SWEEPS["full-wo4"] = {**_offsets("wo4-limit-offset", FULL_GRIDS[:3], 2, (0.0, 0.77), wo=4.0),
-                      "exclude": [{"nx": 640, "wall_offset": 0.77}]}   # 640 x 400 at its points tests the fit
+SWEEPS["full-wo4"] = _offsets("wo4-limit-offset", FULL_GRIDS[:3], 2, (0.0, 0.77), wo=4.0)
 # and on the cheap grids, every Wo, offsets from 0 to past the fits' B / a
 COARSE_GRIDS, COARSE_OFFSETS = (256, 192, 160, 128), (0.0, 0.25, 0.5, 0.75)
 SWEEPS["coarse-across-wo"] = _offsets("wo-limit-coarse", COARSE_GRIDS, 0.25, COARSE_OFFSETS,

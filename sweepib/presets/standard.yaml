@@ -16,7 +16,7 @@
 # - peristalsis: +1.5 % (Wo 0.3), +5.3 ... +8.4 % (Wo 0.5-2), +12.7, +20.3 and
 #   +15.3 % (Wo 4, 8, 16). Moving the box by fractions of a cell moves it by
 #   15-41 % on this grid (docs/placement.md). At Wo 4-8 the grids still fall
-#   toward a limit (without the walls' beams) of about 2.42 and 2.54 U, this
+#   toward a limit (without the walls' beams) of about 2.41 and 2.54 U, this
 #   grid +45 and +51 % against it; 5 % there needs a tube 200-230 cells across
 #   (docs/wo8_limit.md).
 # - impedance: within 0.005 U at Wo <= 2 (it pumps almost nothing there);
