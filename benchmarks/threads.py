@@ -52,32 +52,28 @@ PAIRS = (("step 1 / floor 1", "step1", "floor1"), ("step 2 / floor 2", "step2", 
 
 def child(n: int) -> dict:
     """One process's measurements at n^2: {pair: (ms of the first, ms of the second, ratio)}."""
-    import sweepib
     from numba import njit
 
     from sweepib.kernels import fluid as kf
-    from sweepib.model import Model
-    from step_cost import floor_call, interleaved
+    from step_cost import floor_call, interleaved, warm_model
 
     rhs_parallel, solve_parallel = (njit(parallel=True)(f) for f in (kf._stage_rhs, kf._spectral_solve))
 
     def model(threads, parallel=False):
-        m = Model(sweepib.load_scene(ROOT / "benchmarks/scenes/peristalsis.yaml", **{
-            "grid.nx": n, "grid.ny": n, "solver.fft_threads": threads, "solver.fft_planner": "shipped",
-            "solver.coupling": "delta"}))
+        m = warm_model("peristalsis", n, threads, over={"solver.fft_planner": "shipped"})
         if parallel:
             m.fluid._solve, m.fluid._stage_rhs = solve_parallel, rhs_parallel
-        for _ in range(20):
-            m.step()
         return m
 
-    calls = {"step1": model(1).step, "step2": model(2).step, "parallel2": model(2, parallel=True).step,
-             "floor1": floor_call(model(1).fluid), "floor2": floor_call(model(2).fluid)}
     m = model(2)
     fl = m.fluid
-    for kind, kernel in (("serial", kf.stage_rhs), ("parallel", rhs_parallel)):  # stage 2's, as stepped
-        calls[f"rhs_{kind}"] = (lambda k: lambda: k(fl.u_half, fl.u, fl.rho, m.grid.h, fl.advection, fl.rho / m.dt,
-                                                    0.5 * fl.mu, fl._rhs))(kernel)
+
+    def stage2_rhs(kernel):   # the second stage's rhs, as the step calls it
+        return lambda: kernel(fl.u_half, fl.u, fl.rho, m.grid.h, fl.advection, fl.rho / m.dt, 0.5 * fl.mu, fl._rhs)
+
+    calls = {"step1": model(1).step, "step2": model(2).step, "parallel2": model(2, parallel=True).step,
+             "floor1": floor_call(model(1).fluid), "floor2": floor_call(model(2).fluid),
+             "rhs_serial": stage2_rhs(kf.stage_rhs), "rhs_parallel": stage2_rhs(rhs_parallel)}
     out = {}
     for name, a, b in PAIRS:
         ta, tb, r = interleaved(calls[a], calls[b])
@@ -91,7 +87,8 @@ def measure(grids) -> xr.Dataset:
     for k in range(ROUNDS):
         for i, n in enumerate(grids):
             for j, (policy, setting) in enumerate(POLICIES.items()):
-                env = {k: v for k, v in os.environ.items() if k not in ("OMP_WAIT_POLICY", "NUMBA_THREADING_LAYER")}
+                env = {key: v for key, v in os.environ.items()
+                       if key not in ("OMP_WAIT_POLICY", "NUMBA_THREADING_LAYER")}
                 env.update(setting, NUMBA_NUM_THREADS="2")
                 run = subprocess.run([sys.executable, __file__, "--child", str(n)], env=env,
                                      capture_output=True, text=True, check=True)
