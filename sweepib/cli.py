@@ -31,9 +31,13 @@ EXIT_INTERRUPTED = 130
 def _scene_of(args):
     """The scene file + ``--preset`` + ``--set`` overrides, validated."""
     from .scene import apply_overrides, parse_set_options, read_scene_dict, scene_from_dict
-    from .scene.presets import load_preset
+    from .scene.presets import convergence, load_preset
 
-    data = apply_overrides(read_scene_dict(args.scene), load_preset(getattr(args, "preset", None)))
+    preset = getattr(args, "preset", None)
+    if convergence(preset) is not None:
+        raise SceneError(f"--preset {preset}: it expands each cell of a sweep into grid levels and members "
+                         "(its converge:); use it with `sweepib sweep`, or give one run a one-grid preset")
+    data = apply_overrides(read_scene_dict(args.scene), load_preset(preset))
     return scene_from_dict(apply_overrides(data, parse_set_options(args.set)))
 
 
@@ -218,7 +222,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     def sweep_args(q):
         q.add_argument("sweep", help="sweep YAML file (e.g. sweeps/wo.yaml)")
-        q.add_argument("--preset", help="resolution preset: quick, standard, paper, none, or a YAML file "
+        q.add_argument("--preset", help="resolution preset: quick, standard, converged, paper, none, or a YAML file "
                                         "(default: the sweep file's `preset:`)")
         q.add_argument("--results", default="results", help="results folder (default: results)")
 

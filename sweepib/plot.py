@@ -140,7 +140,8 @@ def _u_mean_figure(ds, x, title) -> Figure:
     if x is None:  # nothing numeric to put on the x axis: one bar per job
         labels = [lab for lab, _ in _lines(ds, None)]
         values = [float(ds.u_mean.sel(sel)) for _, sel in _lines(ds, None)]
-        ax.bar(range(len(values)), values)
+        errors = [float(band_of(ds, sel)) for _, sel in _lines(ds, None)]
+        ax.bar(range(len(values)), values, yerr=errors, capsize=3)
         ax.set_xticks(range(len(values)), labels, rotation=30, ha="right")
     else:
         xv = ds[x].values.astype(float)
@@ -149,6 +150,7 @@ def _u_mean_figure(ds, x, title) -> Figure:
             ok = ds.status.sel(sel).values == "ok"
             color = f"C{i % 10}"
             ax.plot(xv, np.where(ok, u, np.nan), "-o", color=color, label=label)
+            ax.errorbar(xv, np.where(ok, u, np.nan), yerr=band_of(ds, sel), fmt="none", color=color, capsize=3)
             if (~ok).any():
                 ax.plot(xv[~ok], u[~ok], "o", mfc="none", color=color)
         if x == "wo" or (xv.min() > 0 and xv.max() / xv.min() > 20):
@@ -160,9 +162,22 @@ def _u_mean_figure(ds, x, title) -> Figure:
             ax.plot([], [], "o", mfc="none", color="0.4", label="not ok (diverged / failed / missing)")
         ax.legend(fontsize="small")
     ax.axhline(0, color="0.6", lw=0.8)
-    ax.set_ylabel("mean flow u/U (diameters per beat)")
+    ax.set_ylabel("mean flow u/U (diameters per beat)" + _band_label(ds))
     ax.set_title(title)
     return fig
+
+
+def band_of(ds, sel):
+    """The 95 % band of u_mean at ``sel`` (zeros where the cube has none: no bar drawn)."""
+    if "u_mean_error" not in ds:
+        return np.zeros(np.shape(ds.u_mean.sel(sel).values))
+    return np.nan_to_num(ds.u_mean_error.sel(sel).values.astype(float), nan=0.0)
+
+
+def _band_label(ds) -> str:
+    if "u_mean_error" not in ds or not np.isfinite(ds.u_mean_error.values.astype(float)).any():
+        return ""
+    return "\n(bars: 95 % band, u_mean_error)"
 
 
 def calibration_figure(ds, path: Path) -> Path:
@@ -176,7 +191,9 @@ def calibration_figure(ds, path: Path) -> Path:
     for i, k in enumerate(ds.k_muscle.values.tolist()):
         c = ds.sel(k_muscle=k, **other)
         ok = c.status.values == "ok"
-        ax.plot(wo, np.where(ok, c.u_mean.values.astype(float), np.nan), "-o", color=f"C{i}", label=f"k_muscle: {k}")
+        u = np.where(ok, c.u_mean.values.astype(float), np.nan)
+        ax.plot(wo, u, "-o", color=f"C{i}", label=f"k_muscle: {k}")
+        ax.errorbar(wo, u, yerr=band_of(ds, {"k_muscle": k, **other}), fmt="none", color=f"C{i}", capsize=3)
         peaks = c.contraction_pulse.values.astype(float)
         with warnings.catch_warnings():   # (a job without beats: NaN)
             warnings.simplefilter("ignore", RuntimeWarning)
@@ -190,7 +207,7 @@ def calibration_figure(ds, path: Path) -> Path:
     ax.minorticks_off()
     bx.set_xticks(wo, [f"{v:g}" for v in wo])
     bx.set_xlabel("Womersley number Wo")
-    ax.set_ylabel("mean flow u/U")
+    ax.set_ylabel("mean flow u/U" + _band_label(ds))
     bx.set_ylabel("peak contraction per beat")
     ax.axhline(0, color="0.6", lw=0.8)
     ax.legend(fontsize="small")

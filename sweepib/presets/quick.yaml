@@ -19,6 +19,7 @@ time.periods: 2
 # reads it, the report shows it): the numbers of the comment above.
 error_budget:
   quantity: u_mean
+  frequency: 1.0            # Hz: the cells were measured at 1 Hz (a cell at another rate has no table value)
   source: grid ladders at Wo = 1, the 64^2 run against the finest run (docs/studies/accuracy.md, docs/studies/contraction.md)
   relative:                 # (u_preset - u_ref) / u_ref
     peristalsis: {1: -0.39}         # 1.658 U against 2.737 U at 600^2 (docs/studies/accuracy.md, grid ladder)

@@ -38,6 +38,7 @@ solver.delta_kernel: three_point
 # above sums up, each against the finest kept run of its cell.
 error_budget:
   quantity: u_mean
+  frequency: 1.0            # Hz: the cells were measured at 1 Hz (a cell at another rate has no table value)
   source: make sweep-wo at standard against the finest kept run of each cell (docs/studies/goal.md)
   relative:                 # (u_preset - u_ref) / u_ref
     peristalsis:            # 0.3, 1, 16 vs 600^2 full box (2 periods); 0.5 vs 384 x 240; 2-8 vs 512 x 320

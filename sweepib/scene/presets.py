@@ -1,7 +1,9 @@
 """Presets: resolution levels kept as data (``sweepib/presets/*.yaml``), each a
-mapping of dotted scene keys applied on top of a base scene, plus one
-reserved key, ``error_budget:``, that is not a scene key: the preset's
-measured u_mean error per mechanism and Wo (:func:`error_table`)."""
+mapping of dotted scene keys applied on top of a base scene, plus two
+reserved keys that are not scene keys: ``error_budget:``, the preset's
+measured u_mean error per mechanism and Wo (:func:`error_table`), and
+``converge:``, the grid ladder and perturbed members each cell of a sweep is
+expanded into (:func:`convergence`)."""
 from __future__ import annotations
 
 import math
@@ -16,11 +18,11 @@ from ..errors import SceneError
 from .load import check_dotted_key
 
 #: Top-level preset keys that are data about the preset, not scene keys.
-RESERVED_KEYS = ("error_budget",)
+RESERVED_KEYS = ("error_budget", "converge")
 #: The error kinds of an ``error_budget``: relative to the reference's u_mean,
 #: or in units of U (where the flow is near zero and a ratio means nothing).
 ERROR_KINDS = ("relative", "absolute")
-_BUDGET_KEYS = ("quantity", "source", "notes") + ERROR_KINDS
+_BUDGET_KEYS = ("quantity", "source", "frequency", "notes") + ERROR_KINDS
 
 
 def known_presets() -> list[str]:
@@ -75,6 +77,9 @@ class ErrorTable:
     source : str
         Where the numbers come from (a page, a ladder); '' when the preset
         states none.
+    frequency : float, Hz
+        The heart rate the cells were measured at; a cell at another rate
+        has no table value.
     relative : dict (mechanism, wo) -> float
         (u_preset - u_reference) / u_reference, signed (0.05 = +5 %).
     absolute : dict (mechanism, wo) -> float, units of U
@@ -86,6 +91,7 @@ class ErrorTable:
     preset: str
     quantity: str = "u_mean"
     source: str = ""
+    frequency: float = 1.0
     relative: dict = field(default_factory=dict)
     absolute: dict = field(default_factory=dict)
     notes: dict = field(default_factory=dict)
@@ -95,8 +101,11 @@ class ErrorTable:
         """True when the table holds at least one number."""
         return bool(self.relative or self.absolute)
 
-    def error(self, mechanism: str, wo: float) -> tuple[str, float] | None:
-        """``(kind, value)`` of the cell nearest ``wo`` within 1e-9 relative, or None."""
+    def error(self, mechanism: str, wo: float, frequency: float | None = None) -> tuple[str, float] | None:
+        """``(kind, value)`` of the cell at ``wo`` (within 1e-9 relative) and,
+        if given, ``frequency`` (the table's), or None."""
+        if frequency is not None and not math.isclose(frequency, self.frequency, rel_tol=1e-9):
+            return None
         for kind in ERROR_KINDS:
             for (m, w), value in getattr(self, kind).items():
                 if m == mechanism and math.isclose(w, float(wo), rel_tol=1e-9):
@@ -157,8 +166,106 @@ def error_table(name: str | None) -> ErrorTable:
     notes = budget.get("notes") or {}
     if not isinstance(notes, dict) or not all(isinstance(v, str) for v in notes.values()):
         raise SceneError(f"{src}: error_budget.notes: expected a mapping mechanism -> text, got {notes!r}")
+    frequency = _number(src, "error_budget.frequency", budget.get("frequency", 1.0))
+    if not frequency > 0:
+        raise SceneError(f"{src}: error_budget.frequency: {frequency!r} must be > 0 (Hz)")
     cells = {kind: _cells(src, kind, budget.get(kind) or {}) for kind in ERROR_KINDS}
     both = sorted(set(cells["relative"]) & set(cells["absolute"]))
     if both:
         raise SceneError(f"{src}: error_budget: {both[0][0]} at Wo {both[0][1]:g} is both relative and absolute")
-    return ErrorTable(preset=name, quantity="u_mean", source=text["source"], notes=dict(notes), **cells)
+    return ErrorTable(preset=name, quantity="u_mean", source=text["source"], frequency=frequency,
+                      notes=dict(notes), **cells)
+
+
+@dataclass(frozen=True)
+class Convergence:
+    """A preset's ``converge:``: what each cell of a sweep expands into.
+
+    Attributes
+    ----------
+    preset : str
+    levels : dict dotted key -> tuple
+        The grid ladder, coarsest first: the keys vary together along the
+        cube's ``level`` dimension (e.g. ``grid.nx`` and ``grid.ny``).
+    order : float
+        The measured order of convergence used where only two levels finished.
+    member_key : str
+        The scene key the members perturb ('' for no members).
+    members : tuple of float
+        Relative perturbations of ``member_key``'s value (value times 1 + eps),
+        along the cube's ``member`` dimension; the first is 0 (the cell's own run).
+    member_mechanisms : tuple of str
+        The mechanisms whose cells get members (the others run eps = 0 only).
+        Members run on the coarsest level only.
+    source : str
+        Where the choices are measured.
+    """
+
+    preset: str
+    levels: dict
+    order: float
+    member_key: str = ""
+    members: tuple = (0.0,)
+    member_mechanisms: tuple = ()
+    source: str = ""
+
+
+_CONVERGE_KEYS = ("levels", "order", "members", "source")
+_MEMBER_KEYS = ("key", "relative", "mechanisms")
+
+
+def convergence(name: str | None) -> Convergence | None:
+    """The ``converge:`` of a preset, or None if it has none. A key of the
+    wrong shape raises SceneError naming the preset and the key."""
+    if name is None or name == "none":
+        return None
+    src = f"preset {name!r}"
+    spec = _read_preset(name).get("converge")
+    if spec is None:
+        return None
+    if not isinstance(spec, dict):
+        raise SceneError(f"{src}: converge: expected a mapping, got {spec!r}")
+    unknown = sorted(set(spec) - set(_CONVERGE_KEYS))
+    if unknown:
+        raise SceneError(f"{src}: converge.{unknown[0]}: unknown key; known: {list(_CONVERGE_KEYS)}")
+    levels = spec.get("levels")
+    if not isinstance(levels, dict) or not levels:
+        raise SceneError(f"{src}: converge.levels: expected a mapping of dotted keys to equally long lists")
+    for key, values in levels.items():
+        check_dotted_key(src, "converge.levels", key)
+        if not isinstance(values, list) or len(values) < 2:
+            raise SceneError(f"{src}: converge.levels.{key}: expected a list of at least 2 values, got {values!r}")
+    if len({len(v) for v in levels.values()}) != 1:
+        raise SceneError(f"{src}: converge.levels: lists have different lengths "
+                         f"{ {k: len(v) for k, v in levels.items()} }")
+    order = _number(src, "converge.order", spec.get("order"))
+    if not order > 0:
+        raise SceneError(f"{src}: converge.order: {order!r} must be > 0")
+    members = spec.get("members") or {}
+    if not isinstance(members, dict):
+        raise SceneError(f"{src}: converge.members: expected a mapping with keys {list(_MEMBER_KEYS)}")
+    unknown = sorted(set(members) - set(_MEMBER_KEYS))
+    if unknown:
+        raise SceneError(f"{src}: converge.members.{unknown[0]}: unknown key; known: {list(_MEMBER_KEYS)}")
+    out = dict(preset=name, levels={k: tuple(v) for k, v in levels.items()}, order=order,
+               source=str(spec.get("source", "")))
+    if members:
+        key = members.get("key")
+        if not isinstance(key, str):
+            raise SceneError(f"{src}: converge.members.key: expected a dotted scene key, got {key!r}")
+        check_dotted_key(src, "converge.members.key", key)
+        eps = members.get("relative")
+        if not isinstance(eps, list) or len(eps) < 3:
+            raise SceneError(f"{src}: converge.members.relative: expected a list of at least 3 perturbations "
+                             f"(the first 0), got {eps!r}")
+        eps = tuple(_number(src, "converge.members.relative", e) for e in eps)
+        if eps[0] != 0 or len(set(eps)) != len(eps) or any(abs(e) >= 1e-3 for e in eps):
+            raise SceneError(f"{src}: converge.members.relative: {list(eps)}: the first must be 0, the others "
+                             "distinct and below 1e-3 in size (a perturbation, not another scene)")
+        from ..mechanisms import MECHANISMS
+        mechs = members.get("mechanisms")
+        if not isinstance(mechs, list) or not mechs or any(m not in MECHANISMS for m in mechs):
+            raise SceneError(f"{src}: converge.members.mechanisms: expected a list of mechanisms from "
+                             f"{sorted(MECHANISMS)}, got {mechs!r}")
+        out.update(member_key=key, members=eps, member_mechanisms=tuple(mechs))
+    return Convergence(**out)

@@ -10,6 +10,8 @@ from pathlib import Path
 import yaml
 
 from ..errors import SceneError
+from ..scene.presets import error_table
+from . import bands
 from .layout import Layout, job_status, set_aside
 from .planner import expand
 from .sweepfile import Job, Sweep, load_sweep
@@ -98,7 +100,7 @@ def _resolved_values(sweep: Sweep, jobs: list[Job]) -> list[list[tuple]]:
         vals = []
         for i, raw in enumerate(axis.values):
             job = next((j for j in jobs if j.index[n] == i), None)
-            if job is None or not axis.keys:
+            if job is None or not axis.keys or axis.relative:
                 vals.append(raw)
                 continue
             d = job.scene.to_dict()
@@ -202,17 +204,29 @@ def check_shrink(sweep: Sweep, jobs: list[Job], layout: Layout, kept: dict, forc
 
 
 
+def _axis_attrs(axis) -> dict:
+    """CF ``units`` and ``long_name`` of a sweep axis's coordinate."""
+    if not axis.keys:
+        return {"long_name": f"{axis.name} (a label of the sweep's scenes)"}
+    if axis.relative:
+        return {"units": "1", "long_name": f"relative perturbation of {axis.keys[0]} (value times 1 + it)"}
+    attrs = bands.coordinate_attrs(axis.keys[0])
+    if axis.name == "level":
+        attrs["long_name"] = f"grid level: {attrs['long_name']} ({axis.keys[0]})"
+    return attrs
+
+
 def gather_jobs(sweep: Sweep, jobs: list[Job], layout: Layout, kept: dict) -> Path:
     """:func:`gather` with the jobs expanded and ``kept``, the cells of the
     cube being replaced, already read (``run_sweep`` has both)."""
     from .. import io
 
     values = _resolved_values(sweep, jobs)
-    dims = [(a.name, [v[0] for v in values[n]],
-             {"scene_key": ", ".join(a.keys) if a.keys else "(base scene)", "sweep_entry": a.source})
+    dims = [(a.name, [v[0] for v in values[n]], {**_axis_attrs(a), "scene_key": ", ".join(a.keys) if a.keys
+                                                  else "(base scene)", "sweep_entry": a.source})
             for n, a in enumerate(sweep.axes)]
     extra = [(key.split(".")[1] if key.split(".")[1] not in sweep.dims() else key.replace(".", "_"),
-              a.name, [v[j] for v in values[n]], {"scene_key": key})
+              a.name, [v[j] for v in values[n]], {**bands.coordinate_attrs(key), "scene_key": key})
              for n, a in enumerate(sweep.axes) for j, key in enumerate(a.keys) if j > 0]
     cells = [(job.index, job.digest, job_source(layout, job.digest, kept)) for job in jobs]
     from_cube = sum(not isinstance(p, Path) for _, _, p in cells)
@@ -229,6 +243,10 @@ def gather_jobs(sweep: Sweep, jobs: list[Job], layout: Layout, kept: dict) -> Pa
         "jobs_folder": str(layout.jobs), "n_jobs": len(jobs),
     }
     cube = io.build_cube(dims, extra, cells, attrs)
+    if sweep.convergence is not None:
+        cube = bands.converged(cube, sweep.convergence, bands.level_sizes(jobs, sweep.dims()))
+    else:
+        cube = bands.table_bands(cube, error_table(sweep.preset), bands.scenes_by_index(jobs))
     for axis in sweep.axes:   # frequency sweeps: how far u_mean(f) is from linear
         if axis.keys and axis.keys[0] == "time.frequency":
             cube = io.add_nonlinearity(cube, axis.name)

@@ -48,17 +48,40 @@ def _matches(rule: dict, point: dict) -> bool:
 
 
 def _points(sweep: Sweep):
-    """Every point of the cube: (index, coords, point, overrides by source)."""
+    """Every point of the cube: (index, coords, point, overrides by source,
+    relative perturbations by key)."""
     for index in itertools.product(*(range(len(a)) for a in sweep.axes)):
-        coords, point, over = {}, {}, {}
+        coords, point, over, rel = {}, {}, {}, {}
         for axis, i in zip(sweep.axes, index):
             vals = axis.values[i]
             coords[axis.name] = vals[0]
             point[axis.name] = vals[0]
             for key, v in zip(axis.keys, vals):
                 point[key] = v
-                over[key] = (v, f"{axis.source}.{key}")
-        yield index, coords, point, over
+                if axis.relative:
+                    rel[key] = v
+                else:
+                    over[key] = (v, f"{axis.source}.{key}")
+        yield index, coords, point, over, rel
+
+
+def _perturbed(data: dict, rel: dict) -> dict:
+    """``data`` with each key of ``rel`` times 1 + its perturbation (0: unchanged)."""
+    rel = {k: e for k, e in rel.items() if e != 0}
+    if not rel:
+        return data
+    scene = scene_from_dict(data)
+    return apply_overrides(data, {k: getattr(getattr(scene, k.split(".")[0]), k.split(".")[1]) * (1 + e)
+                                  for k, e in rel.items()})
+
+
+def _unwanted_member(sweep: Sweep, index: tuple, rel: dict, mechanism: str) -> bool:
+    """A preset's members run on the coarsest level, for its member mechanisms only."""
+    conv = sweep.convergence
+    if conv is None or not any(rel.values()):
+        return False
+    level = sweep.dims().index("level")
+    return index[level] != 0 or mechanism not in conv.member_mechanisms
 
 
 def expand(sweep: Sweep | str | os.PathLike | dict, preset: str | None = None) -> list[Job]:
@@ -76,7 +99,7 @@ def expand(sweep: Sweep | str | os.PathLike | dict, preset: str | None = None) -
     forced = {} if "solver.fft_threads" in sweep.set or any(
         "solver.fft_threads" in a.keys for a in sweep.axes) else {"solver.fft_threads": 1}
     jobs = []
-    for index, coords, point, over in _points(sweep):
+    for index, coords, point, over, rel in _points(sweep):
         if any(_matches(rule, point) for rule in sweep.exclude):
             continue
         label = coords[scene_axis] if scene_axis else None
@@ -88,7 +111,7 @@ def expand(sweep: Sweep | str | os.PathLike | dict, preset: str | None = None) -
         try:
             for layer in layers:
                 data = apply_overrides(data, layer)
-            scene = scene_from_dict(data)
+            scene = scene_from_dict(_perturbed(data, rel))
         except SceneError as exc:
             msg = str(exc)
             key = msg.split(":", 1)[0].strip()
@@ -97,10 +120,12 @@ def expand(sweep: Sweep | str | os.PathLike | dict, preset: str | None = None) -
                 entry = "scene" if label is None else f"scenes.{scene_axis}.{label}"
             job = ", ".join(f"{k}={format_value(v)}" for k, v in coords.items())
             raise sweep_error(sweep.source, f"{entry} (job {job or 'the only one'}): {msg}") from None
+        if _unwanted_member(sweep, index, rel, scene.mechanism.name):
+            continue
         jobs.append(Job(scene=scene, coords=coords, index=index, digest=scene.digest()))
     if sweep.exclude and len(jobs) == 0:
         raise sweep_error(sweep.source, "exclude: every job is excluded")
     for i, rule in enumerate(sweep.exclude):
-        if not any(_matches(rule, p) for _, _, p, _ in _points(sweep)):
+        if not any(_matches(rule, p) for _, _, p, _, _ in _points(sweep)):
             raise sweep_error(sweep.source, f"exclude[{i}]: {rule} matches no job (a typo in a value?)")
     return jobs

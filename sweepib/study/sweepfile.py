@@ -42,7 +42,7 @@ from ..errors import SceneError
 from ..scene import Scene
 from ..scene.fields import show, show_key
 from ..scene.load import check_dotted_key, read_yaml_file
-from ..scene.presets import load_preset
+from ..scene.presets import Convergence, convergence, load_preset
 
 _TOP_KEYS = ("name", "description", "scene", "scenes", "preset", "set", "grid", "zip", "exclude")
 
@@ -54,13 +54,16 @@ class Axis:
 
     ``keys`` are the dotted scene keys set along it (several for a ``zip``
     group; none for the ``scenes`` axis, whose values are labels).
-    ``values[i][j]`` is the value of ``keys[j]`` at position i.
+    ``values[i][j]`` is the value of ``keys[j]`` at position i; on a
+    ``relative`` axis it is a perturbation: the job's value is the scene's
+    times 1 + it (a preset's ``converge.members``).
     """
 
     name: str
     keys: tuple
     values: tuple
-    source: str  # "grid", "zip[0]", "scenes"
+    source: str  # "grid", "zip[0]", "scenes", "preset <name>: converge.levels"
+    relative: bool = False
 
     @property
     def labels(self) -> list:
@@ -84,6 +87,7 @@ class Sweep:
     exclude: tuple
     preset: str | None
     preset_overrides: dict
+    convergence: Convergence | None = None   # the preset's converge: (level, member axes)
 
     def dims(self) -> list[str]:
         return [a.name for a in self.axes]
@@ -144,6 +148,11 @@ def load_sweep(sweep: str | os.PathLike | dict, preset: str | None = None) -> Sw
     fixed = _fixed(src, data.get("set"))
     seen = {k: f"set.{k}" for k in fixed}
     axes += _grid_axes(src, data.get("grid"), seen) + _zip_axes(src, data.get("zip"), seen)
+    preset_name = data.get("preset") if preset is None else preset
+    if preset_name is not None and not isinstance(preset_name, str):
+        raise sweep_error(src, f"preset: expected a name, got {show(preset_name)}")
+    conv = convergence(preset_name)
+    axes += _convergence_axes(src, conv, seen)
     names = [a.name for a in axes]
     for a in axes:
         if names.count(a.name) > 1:
@@ -151,15 +160,12 @@ def load_sweep(sweep: str | os.PathLike | dict, preset: str | None = None) -> Sw
             raise sweep_error(src, f"coordinate name {a.name!r} is used by {clash}; "
                             "sweep two keys with the same last part in separate sweeps")
     norm = _exclusions(src, data.get("exclude"), axes)
-    preset_name = data.get("preset") if preset is None else preset
-    if preset_name is not None and not isinstance(preset_name, str):
-        raise sweep_error(src, f"preset: expected a name, got {show(preset_name)}")
     overrides = load_preset(preset_name)
     text = yaml.safe_dump(data, sort_keys=False)
     return Sweep(name=name, source=src, root=root, text=text, scenes=scenes, axes=tuple(axes),
                  set=dict(fixed), exclude=tuple(norm),
                  preset=None if preset_name in (None, "none") else preset_name,
-                 preset_overrides=overrides)
+                 preset_overrides=overrides, convergence=conv)
 
 
 def _read(sweep) -> tuple:
@@ -254,6 +260,22 @@ def _zip_axes(src: str, groups, seen: dict) -> list:
                             f"{dict(zip(group, (len(v) for v in lists)))}")
         keys = tuple(group)
         axes.append(Axis(keys[0].split(".")[1], keys, tuple(zip(*lists)), where))
+    return axes
+
+
+def _convergence_axes(src: str, conv: Convergence | None, seen: dict) -> list:
+    """The ``level`` axis (and ``member`` axis) a preset's ``converge:`` adds."""
+    if conv is None:
+        return []
+    where = f"preset {conv.preset}: converge"
+    for key in (*conv.levels, conv.member_key):
+        if key and key in seen:
+            raise sweep_error(src, f"{seen[key]}: {key} is also set by {where} (the preset's grid ladder and "
+                                   "members); leave it to the preset, or use another preset")
+    axes = [Axis("level", tuple(conv.levels), tuple(zip(*conv.levels.values())), f"{where}.levels")]
+    if conv.member_key:
+        axes.append(Axis("member", (conv.member_key,), tuple((e,) for e in conv.members),
+                         f"{where}.members", relative=True))
     return axes
 
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from ...analysis.fronts import no_front_reason, peristaltic_wave_speed
-from .fmt import NA, finite, g, nanmax, nanmean, value_range
+from .fmt import NA, finite, g, nanmax, nanmean, pm, value_range
 
 HOLDS, FAILS, UNKNOWN = "holds", "does not hold", "not measurable"
 #: u_mean(f) counts as nonlinear when the best straight line u = a + b f
@@ -173,10 +173,10 @@ def signature_tables(page, study) -> None:
             (pv, pt), (bv, bt) = peak_to_wave(c), bidirectional(c)
             ptw.append((wo, pv, float(c.peak_to_wave) if pv != UNKNOWN else np.nan))
             bid.append((wo, bv, float(c.wave_origin) if bv != UNKNOWN else np.nan))
-            u = g(c.u_mean.values) if str(c.status.values) == "ok" else f"{NA}: job {c.status.values}"
+            u = pm(c) if str(c.status.values) == "ok" else f"{NA}: job {c.status.values}"
             detail.append([mech, g(wo), u, wave_speed(c), pt, bt, backflow(c)])
         c1 = cube.sel(mechanism=mech, wo=w1, **other)
-        summary.append([mech, g(c1.u_mean.values) if str(c1.status.values) == "ok" else f"job {c1.status.values}",
+        summary.append([mech, pm(c1) if str(c1.status.values) == "ok" else f"job {c1.status.values}",
                         nonlinear(mech, study)[1], over_wo(ptw, "ratio"), over_wo(bid, "fronts from s/L ="),
                         backflow(c1)])
     page.h(2, "Signatures per mechanism")

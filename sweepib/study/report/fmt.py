@@ -22,6 +22,13 @@ def g(x, digits: int = 3) -> str:
     return f"{float(x):.{digits}g}" if finite(x) else NA
 
 
+def pm(cell, digits: int = 3) -> str:
+    """A cube cell's u_mean with its band: 2.87 ± 0.15, or the value alone where it has none."""
+    u = g(cell.u_mean, digits)
+    err = cell.u_mean_error if "u_mean_error" in cell else None
+    return f"{u} ± {float(err):.2g}" if err is not None and finite(err) else u
+
+
 def pct(x) -> str:
     """A signed fraction as a percentage (+5.3 %), or n/a."""
     return f"{100 * float(x):+.1f} %" if finite(x) else NA

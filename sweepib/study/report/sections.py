@@ -11,7 +11,7 @@ import numpy as np
 
 from ... import __version__
 from .claims import signature_tables
-from .fmt import NA, combos, distinct, finite, g, pct
+from .fmt import NA, combos, distinct, finite, g, pct, pm
 from .inputs import SNAPSHOT_FIELDS
 
 
@@ -55,8 +55,9 @@ def mean_vs_wo(page, study) -> None:
     page.h(2, "Mean flow against Womersley number")
     page.figure(study.figures["wo_mean"], "u_mean (mean over complete periods) against Wo; open markers: "
                                           "jobs not ok.")
-    _per_wo_table(page, cube, other, lambda c: g(c.u_mean) if str(c.status.values) == "ok" else str(c.status.values),
-                  "u_mean (u/U); a status instead of a number when the job did not finish ok.")
+    _per_wo_table(page, cube, other, lambda c: pm(c) if str(c.status.values) == "ok" else str(c.status.values),
+                  "u_mean (u/U) ± its 95 % band (u_mean_error; how each was obtained: u_mean_error_method in "
+                  "the cube, docs/guide/errors.md); a status instead of a number when the job did not finish ok.")
     if "lumen_change" in cube:
         _per_wo_table(page, cube, other, lambda c: pct(c.lumen_change), (
             "Change of the loop's lumen area over each run. The flow conserves it, so a loss is fluid leaking "
@@ -88,7 +89,7 @@ def calibrated_vs_wo(page, study) -> None:
                 cells.append(str(x.status.values))
                 continue
             peaks = [v for v in np.asarray(x.contraction_pulse.values, dtype=float) if finite(v)]
-            cells.append(f"{g(x.u_mean)} (c {min(peaks):.2f}–{max(peaks):.2f}"
+            cells.append(f"{pm(x)} (c {min(peaks):.2f}–{max(peaks):.2f}"
                          + (f", k {float(kv.sel(wo=w)):.3g}" if kv is not None else "") + ")")
         rows.append([str(k)] + cells)
     page.table(["k_muscle"] + [f"Wo = {w:g}" for w in cube.wo.values.tolist()], rows,
@@ -114,7 +115,7 @@ def mean_vs_frequency(page, study) -> None:
     for sel in combos(fq, others):
         c = fq.sel(sel)
         label = ", ".join(str(v) for v in sel.values()) or fq.attrs.get("sweep_name", "")
-        cells = [g(c.u_mean.sel({fdim: f})) if str(c.status.sel({fdim: f}).values) == "ok"
+        cells = [pm(c.sel({fdim: f})) if str(c.status.sel({fdim: f}).values) == "ok"
                  else str(c.status.sel({fdim: f}).values) for f in freqs]
         if "nonlinearity" in c:
             cells += [g(c[v].sel(fit=k), 2) for v in ("nonlinearity", "nonlinearity_speed")

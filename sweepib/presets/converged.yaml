@@ -1,0 +1,27 @@
+# Preset "converged": every cell of a sweep with its error band. Each cell runs on
+# three grids of `standard`'s cropped box (128 x 80, 192 x 120, 256 x 160: 9, 13.5
+# and 18 cells across the tube, refinement 1.5 and 1.33) and, for neuromechanical
+# pumping, as three members on the coarsest grid with the fluid's density times
+# 1 + eps (eps = 0, 1e-10, 2e-10). The cube's u_mean is the finest grid's; its
+# u_mean_error is the 95 % band: the Grid Convergence Index of the three levels
+# (sweepib/analysis/uncertainty.py; order 1 where only two levels finished: the
+# walls' error is first order, docs/studies/accuracy.md) combined with the
+# members' scatter (a 1e-10 perturbation spreads a 4-period mean of
+# neuromechanical pumping by 12-20 % on 128 x 80 and 2.1-4.5 % on 256 x 160 at
+# Wo >= 2, docs/studies/goal.md, so the coarse members bound the fine run's scatter).
+# Cost: per cell about 9.4x a `standard` run (cells x steps: 1 + 2.8 + 5.6) plus two
+# `standard` runs per neuromechanical cell.
+# The box settings are `standard`'s (docs/studies/performance.md, docs/studies/skips.md).
+grid.ly: 3.125e-4
+time.periods: 4
+solver.delta_kernel: three_point
+converge:
+  source: three-level GCI (ASME V&V 20) and perturbed members; docs/guide/errors.md
+  levels:
+    grid.nx: [128, 192, 256]
+    grid.ny: [80, 120, 160]
+  order: 1.0
+  members:
+    key: fluid.rho
+    relative: [0.0, 1.0e-10, 2.0e-10]
+    mechanisms: [neuromechanical]

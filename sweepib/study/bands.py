@@ -1,0 +1,190 @@
+"""Error bands in a gathered cube: ``u_mean_error`` beside ``u_mean``, from a
+preset's measured error table (one-grid presets) or from each cell's own
+grid ladder and perturbed members (a preset with ``converge:``), and the
+CF metadata that lets other tools read the cube.
+
+The estimators are :mod:`sweepib.analysis.uncertainty`; the guide's
+docs/guide/errors.md says what a band means and how each is obtained.
+"""
+from __future__ import annotations
+
+from dataclasses import fields
+
+import numpy as np
+import xarray as xr
+
+from ..analysis.uncertainty import combine, gci, member_halfwidth
+from ..scene.presets import Convergence, ErrorTable
+
+CONVENTIONS = "CF-1.8"
+
+ERROR_ATTRS = {"units": "1", "long_name": "95 % error band of u_mean: half-width, u/U"}
+_METHOD = {"long_name": "how u_mean_error was obtained"}
+
+
+def _key_doc(key: str) -> str:
+    """The schema's doc of a dotted scene key ('' if none is found)."""
+    from ..mechanisms import MECHANISMS
+    from ..scene.load import _SECTIONS
+    section, name = key.split(".", 1)
+    classes = [_SECTIONS[section]] if section in _SECTIONS else (
+        [m.Params for m in MECHANISMS.values() if m.Params is not None] if section == "mechanism" else [])
+    for cls in classes:
+        for f in fields(cls):
+            if f.name == name and f.metadata.get("doc"):
+                return str(f.metadata["doc"])
+    return ""
+
+
+_UNITS = ("Hz", "m", "s", "Pa", "Pa s", "m/s", "N/m", "N/m^3", "kg/m^3", "N m^2")
+
+
+def coordinate_attrs(key: str) -> dict:
+    """``units`` and ``long_name`` of a coordinate set along a scene key, from
+    the schema's doc (a doc ending in ", <unit>" gives the unit)."""
+    doc = _key_doc(key)
+    head, _, tail = doc.rpartition(", ")
+    if head and tail.strip() in _UNITS:
+        return {"units": tail.strip(), "long_name": head}
+    return {"units": "1", "long_name": doc or key}
+
+
+def _link(cube: xr.Dataset) -> xr.Dataset:
+    """CF: u_mean names its error variables; the file states its conventions."""
+    cube["u_mean"].attrs["ancillary_variables"] = " ".join(
+        v for v in ("u_mean_error", "u_mean_error_method") if v in cube)
+    cube.attrs["Conventions"] = CONVENTIONS
+    return cube
+
+
+def table_bands(cube: xr.Dataset, table: ErrorTable, scenes: dict) -> xr.Dataset:
+    """``u_mean_error`` of a one-grid preset: |error| x |u_mean| (relative) or
+    |error| (absolute, U) of the table's cell at the job's mechanism, Wo and
+    frequency; NaN where the table has no such cell or the job is not ok.
+
+    ``scenes``: position in the cube (a tuple of indices) -> the job's Scene.
+    """
+    dims = list(cube.status.dims)
+    err = np.full(cube.status.shape, np.nan)
+    how = np.full(cube.status.shape, "", dtype=object)
+    for index, scene in scenes.items():
+        if str(cube.status.values[index]) != "ok":
+            how[index] = "no band: the job did not finish ok"
+            continue
+        cell = table.error(scene.mechanism.name, scene.wo, scene.time.frequency)
+        u = float(cube.u_mean.values[index])
+        if cell is None:
+            how[index] = (f"no band: preset {table.preset} has no measured error at {scene.mechanism.name}, "
+                          f"Wo {scene.wo:g}, {scene.time.frequency:g} Hz")
+            note = table.notes.get(scene.mechanism.name)
+            how[index] += f" ({note})" if note else ""
+            continue
+        kind, value = cell
+        err[index] = abs(value) * abs(u) if kind == "relative" else abs(value)
+        how[index] = (f"table: preset {table.preset}'s measured error at this (mechanism, Wo), {kind} "
+                      f"{value:+g}; not a per-run estimate" + (f" ({table.source})" if table.source else ""))
+    cube["u_mean_error"] = (dims, err, dict(ERROR_ATTRS, comment="the preset's measured u_mean error table "
+                                                                 "(its YAML's error_budget)"))
+    cube["u_mean_error_method"] = (dims, how.astype(str), _METHOD)
+    return _link(cube)
+
+
+def _finest_ok(status_levels) -> int | None:
+    ok = [i for i, s in enumerate(status_levels) if str(s) == "ok"]
+    return ok[-1] if ok else None
+
+
+def converged(cube: xr.Dataset, conv: Convergence, h: list[float]) -> xr.Dataset:
+    """A cube with ``level`` (and ``member``) dims reduced to the cells' best
+    estimate and band.
+
+    Every variable is the finest level's, member 0 (the cell's own run);
+    ``u_mean_level`` (level) and ``status_level`` keep each level's u_mean
+    and status, ``u_mean_member`` (member) the coarsest level's members;
+    ``u_mean_error`` combines in quadrature the three-level GCI
+    (``u_mean_error_grid``) and the members' prediction half-width
+    (``u_mean_error_members``, where there are members);
+    ``u_mean_extrapolated`` and ``u_mean_order`` are the Richardson value and
+    the order used. ``h``: the cell size of each level.
+    """
+    has_members = "member" in cube.dims
+    base = cube.isel(member=0) if has_members else cube
+    finest = base.isel(level=-1)
+    levels_u, levels_status = base.u_mean, base.status
+    swept = [c for c in cube.coords if {"level", "member"} & set(cube[c].dims)]
+    out = finest.drop_vars([c for c in swept if c in finest.coords])
+    dims = [d for d in out.status.dims]
+    shape = out.status.shape
+    grid_err, order, extrap = (np.full(shape, np.nan) for _ in range(3))
+    member_err, total = np.full(shape, np.nan), np.full(shape, np.nan)
+    u_best = np.full(shape, np.nan)
+    how = np.full(shape, "", dtype=object)
+    status = out.status.values.astype(object).copy()
+    for index in np.ndindex(*shape):
+        sel = dict(zip(dims, index))
+        st = levels_status.isel(sel).values
+        u = levels_u.isel(sel).values.astype(float)
+        ok = np.array([str(s) == "ok" for s in st])
+        if not ok.any():
+            how[index] = "no band: no level finished ok"
+            continue
+        if not ok[-1]:
+            how[index] = f"no band: the finest level is {st[-1]}"
+            continue
+        band = gci(h, np.where(ok, u, np.nan), order=conv.order)
+        u_best[index], grid_err[index], order[index], extrap[index] = band.value, band.error, band.order, \
+            band.extrapolated
+        parts = [band.kind]
+        errs = [band.error]
+        members = cube.isel(sel).isel(level=0) if has_members else None
+        if members is not None and (members.status != "excluded").sum() > 1:
+            mine = members.u_mean.where(members.status == "ok").values.astype(float)
+            member_err[index] = member_halfwidth(mine)
+            errs.append(member_err[index])
+            parts.append(f"members: {int(np.isfinite(mine).sum())} on the coarsest level, prediction half-width")
+        total[index] = combine(*errs)
+        how[index] = "; ".join(parts)
+    out["u_mean"] = (dims, u_best, dict(cube.u_mean.attrs, long_name="u_mean of the finest level (the estimate "
+                                                                      "u_mean_error is around)"))
+    out["u_mean_error"] = (dims, total, dict(ERROR_ATTRS, comment="quadrature sum of u_mean_error_grid and "
+                                                                  "u_mean_error_members"))
+    out["u_mean_error_grid"] = (dims, grid_err, {"units": "1", "long_name": "95 % grid error of u_mean: Grid "
+                                                 "Convergence Index of the levels"})
+    out["u_mean_error_members"] = (dims, member_err, {"units": "1", "long_name": "95 % half-width of one "
+                                   "run's u_mean against the perturbed members' mean"})
+    out["u_mean_extrapolated"] = (dims, extrap, {"units": "1", "long_name": "Richardson-extrapolated u_mean"})
+    out["u_mean_order"] = (dims, order, {"units": "1", "long_name": "order of convergence the band used "
+                                         "(observed from three levels, or the preset's measured order)"})
+    out["u_mean_error_method"] = (dims, how.astype(str), _METHOD)
+    out["status"] = (dims, status.astype(str), cube.status.attrs)
+    level_attrs = dict(cube.level.attrs)
+    out = out.assign_coords(level=("level", cube.level.values, level_attrs))
+    out["u_mean_level"] = (dims + ["level"], levels_u.transpose(*dims, "level").values,
+                           {"units": "1", "long_name": "u_mean of each grid level"})
+    out["status_level"] = (dims + ["level"], levels_status.transpose(*dims, "level").values.astype(str),
+                           {"long_name": "job status of each grid level"})
+    out["h_level"] = ("level", np.asarray(h, float), {"units": "m", "long_name": "cell size of each level"})
+    out["job_level"] = (dims + ["level"], base.job.transpose(*dims, "level").values.astype(str),
+                        {"long_name": "job digest of each grid level"})
+    if has_members:
+        out = out.assign_coords(member=("member", cube.member.values, dict(cube.member.attrs)))
+        out["u_mean_member"] = (dims + ["member"], cube.u_mean.isel(level=0).transpose(*dims, "member").values,
+                                {"units": "1", "long_name": "u_mean of each perturbed member, coarsest level"})
+    out.attrs["converge"] = (f"preset {conv.preset}: levels {dict(conv.levels)}, order {conv.order:g}"
+                             + (f", members {conv.member_key} x (1 + {list(conv.members)}) for "
+                                f"{list(conv.member_mechanisms)}" if conv.member_key else "")
+                             + (f"; {conv.source}" if conv.source else ""))
+    return _link(out)
+
+
+def level_sizes(jobs, dims: list[str]) -> list[float]:
+    """The cell size of each level, from the jobs' scenes (the level axis's position)."""
+    at = dims.index("level")
+    h = {}
+    for job in jobs:
+        h.setdefault(job.index[at], job.scene.grid.h)
+    return [h[i] for i in sorted(h)]
+
+
+def scenes_by_index(jobs) -> dict:
+    return {job.index: job.scene for job in jobs}

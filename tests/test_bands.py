@@ -1,0 +1,126 @@
+"""u_mean_error in gathered cubes: a one-grid preset's band read from its
+YAML table, and a preset with ``converge:`` expanding each cell into grid
+levels and perturbed members and gathering their band (the estimators
+themselves are checked against known solutions in test_uncertainty.py)."""
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from sweepib import io
+from sweepib.analysis.uncertainty import combine, gci, member_halfwidth
+from sweepib.errors import SceneError
+from sweepib.study.executors import run_sweep
+from sweepib.study.planner import expand
+from sweepib.study.sweepfile import load_sweep
+
+SCENES = Path(__file__).resolve().parents[1] / "sweeps" / "scenes"
+TINY = {"time.periods": 0.05, "grid.ly": 3.125e-4, "solver.fft_planner": "FFTW_ESTIMATE"}   # quick's box
+
+
+def _preset(tmp_path, data, name="p.yaml"):
+    path = tmp_path / name
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return str(path)
+
+
+def _sweep(preset, mechanisms, wo, **set_):
+    return {"name": "bands", "scenes": {"mechanism": {m: str(SCENES / f"{m}.yaml") for m in mechanisms}},
+            "preset": preset, "set": {**TINY, **set_}, "grid": {"fluid.wo": list(wo)}}
+
+
+def test_a_one_grid_preset_fills_u_mean_error_from_its_table(tmp_path):
+    preset = _preset(tmp_path, {"grid.nx": 64, "grid.ny": 40, "error_budget": {
+        "source": "a test table", "frequency": 1.0,
+        "relative": {"peristalsis": {1: 0.1}}, "absolute": {"impedance": {1: -0.002}}}})
+    sweep = _sweep(preset, ("peristalsis", "impedance"), (1, 2))
+    cube = io.read(run_sweep(sweep, results=tmp_path / "r", n_jobs=2, progress=False).cube)
+    u, err = cube.u_mean, cube.u_mean_error
+    assert float(err.sel(mechanism="peristalsis", wo=1)) == pytest.approx(0.1 * abs(float(u.sel(mechanism="peristalsis", wo=1))))
+    assert float(err.sel(mechanism="impedance", wo=1)) == pytest.approx(0.002)
+    assert np.isnan(err.sel(wo=2)).all()
+    assert all("no measured error" in str(m) for m in cube.u_mean_error_method.sel(wo=2).values)
+    assert "table" in str(cube.u_mean_error_method.sel(mechanism="peristalsis", wo=1).values)
+    # CF: the link, the units, the conventions, the coordinates' units and names
+    assert cube.u_mean.attrs["ancillary_variables"] == "u_mean_error u_mean_error_method"
+    assert err.attrs["units"] == "1" and "95 %" in err.attrs["long_name"]
+    assert cube.attrs["Conventions"].startswith("CF-")
+    assert cube.wo.attrs["long_name"] == "Womersley number" and cube.wo.attrs["units"] == "1"
+    assert cube.time.attrs["units"] == "1" and "long_name" in cube.mechanism.attrs
+
+
+def test_the_table_holds_only_at_its_frequency(tmp_path):
+    preset = _preset(tmp_path, {"grid.nx": 64, "grid.ny": 40,
+                                "error_budget": {"relative": {"peristalsis": {1: 0.1}}}})
+    sweep = _sweep(preset, ("peristalsis",), (1,), **{"time.frequency": 2.0})
+    cube = io.read(run_sweep(sweep, results=tmp_path / "r", n_jobs=1, progress=False).cube)
+    assert np.isnan(cube.u_mean_error).all() and "2 Hz" in str(cube.u_mean_error_method.values.ravel()[0])
+
+
+CONVERGE = {"converge": {"levels": {"grid.nx": [64, 72, 80], "grid.ny": [40, 45, 50]}, "order": 1.0,
+                         "members": {"key": "fluid.rho", "relative": [0.0, 1e-10, 2e-10],
+                                     "mechanisms": ["impedance"]}}}
+
+
+def test_a_converge_preset_expands_cells_into_levels_and_members(tmp_path):
+    sweep = load_sweep(_sweep(_preset(tmp_path, CONVERGE), ("peristalsis", "impedance"), (1,)))
+    assert sweep.dims() == ["mechanism", "wo", "level", "member"]
+    jobs = expand(sweep)
+    got = sorted((j.coords["mechanism"], j.coords["level"], j.coords["member"]) for j in jobs)
+    assert got == sorted([("peristalsis", n, 0.0) for n in (64, 72, 80)] + [("impedance", n, 0.0) for n in (64, 72, 80)]
+                         + [("impedance", 64, 1e-10), ("impedance", 64, 2e-10)])
+    rho = {j.coords["member"]: j.scene.fluid.rho for j in jobs if j.coords["mechanism"] == "impedance"}
+    assert rho[1e-10] == rho[0.0] * (1 + 1e-10) and rho[2e-10] == rho[0.0] * (1 + 2e-10)
+    assert {j.scene.grid.nx for j in jobs} == {64, 72, 80}
+
+
+def test_a_converge_preset_gathers_the_finest_value_its_levels_and_the_band(tmp_path):
+    sweep = _sweep(_preset(tmp_path, CONVERGE), ("peristalsis", "impedance"), (1,))
+    results = tmp_path / "r"
+    cube = io.read(run_sweep(sweep, results=results, n_jobs=2, progress=False).cube)
+    assert "level" not in cube.u_mean.dims and "member" not in cube.u_mean.dims
+    assert list(cube.u_mean_level.level.values) == [64, 72, 80]
+    jobs = expand(sweep)
+    for mech in ("peristalsis", "impedance"):
+        mine = [j for j in jobs if j.coords["mechanism"] == mech]
+        # each value read from its own job file, not from the cube
+        u = {(j.coords["level"], j.coords["member"]): float(io.read(results / "bands" / "jobs" / f"{j.digest}.nc").u_mean)
+             for j in mine}
+        levels = [u[(n, 0.0)] for n in (64, 72, 80)]
+        band = gci([j.scene.grid.h for j in mine if j.coords["member"] == 0.0], levels)
+        cell = cube.sel(mechanism=mech, wo=1)
+        assert float(cell.u_mean) == levels[-1]
+        np.testing.assert_array_equal(cell.u_mean_level.values, levels)
+        expected = band.error
+        if mech == "impedance":
+            w = member_halfwidth([u[(64, e)] for e in (0.0, 1e-10, 2e-10)])
+            assert float(cell.u_mean_error_members) == pytest.approx(w)
+            expected = combine(band.error, w)
+        else:
+            assert np.isnan(cell.u_mean_error_members)
+        assert float(cell.u_mean_error) == pytest.approx(expected)
+        assert str(cell.u_mean_error_method.values).startswith(band.kind)
+    assert cube.level.attrs["long_name"].startswith("grid level") and cube.h_level.attrs["units"] == "m"
+    assert "member" in cube.u_mean_member.dims and list(cube.member.values) == [0.0, 1e-10, 2e-10]
+    assert cube.u_mean.attrs["ancillary_variables"].startswith("u_mean_error")
+
+
+@pytest.mark.parametrize("bad, message", [
+    ({"levels": {"grid.nx": [32]}, "order": 1}, r"converge.levels.grid.nx: expected a list of at least 2"),
+    ({"levels": {"grid.nx": [32, 48], "grid.ny": [32, 40, 48]}, "order": 1}, r"different lengths"),
+    ({"levels": {"grid.nx": [32, 48]}}, r"converge.order: expected a finite number"),
+    ({"levels": {"grid.nx": [32, 48]}, "order": 1, "members": {"key": "fluid.rho", "relative": [0, 0.1, 0.2],
+                                                               "mechanisms": ["impedance"]}}, r"below 1e-3"),
+    ({"levels": {"grid.nx": [32, 48]}, "order": 1, "members": {"key": "fluid.rho", "relative": [0, 1e-10, 2e-10],
+                                                               "mechanisms": ["pump"]}}, r"members.mechanisms"),
+    ({"level": {}}, r"converge.level: unknown key"),
+])
+def test_a_bad_converge_block_names_its_key(tmp_path, bad, message):
+    with pytest.raises(SceneError, match=message):
+        load_sweep(_sweep(_preset(tmp_path, {"converge": bad}), ("peristalsis",), (1,)))
+
+
+def test_a_sweep_may_not_set_what_the_ladder_sets(tmp_path):
+    with pytest.raises(SceneError, match=r"set.grid.nx: grid.nx is also set by preset .*converge"):
+        load_sweep(_sweep(_preset(tmp_path, CONVERGE), ("peristalsis",), (1,), **{"grid.nx": 96}))
