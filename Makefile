@@ -11,7 +11,7 @@ JOBS   ?= 2
 BACKEND ?= loky
 SCHEDULER ?=
 
-.PHONY: all run test check-docs sweep-wo sweep-freq report bench bench-stability bench-step bench-accuracy bench-settling bench-coupling bench-contraction bench-wall-offset bench-kernel bench-placement bench-wo8-ladder bench-wo8-limit bench-goal calibrate fftw-plans clean-venv
+.PHONY: all run test check-docs sweep-wo sweep-freq report bench bench-stability bench-step bench-accuracy bench-settling bench-coupling bench-contraction bench-wall-offset bench-kernel bench-placement bench-wo8-ladder bench-wo8-limit bench-goal uncertainty calibrate fftw-plans clean-venv
 
 all: run
 
@@ -123,6 +123,11 @@ bench-wo8-limit: $(STAMP)
 ## -> docs/studies/goal.md (about an hour on both cores: a timing, run it alone)
 bench-goal: $(STAMP)
 	$(BIN)/python -m validation.goal
+
+## the converged preset's error bands against the finer runs kept (reads results/bench/, runs nothing)
+## -> docs/studies/uncertainty.md
+uncertainty: $(STAMP)
+	$(BIN)/python -m validation.uncertainty
 
 ## re-measure the FFT plans shipped with the package (sweepib/core/fluid/fftw_wisdom.txt, the default solver.fft_planner):
 ## changes the bits of every default run on a shipped grid; only for a new FFTW or a new kind of machine

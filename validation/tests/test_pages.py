@@ -20,7 +20,7 @@ from sweepib import io
 ROOT = Path(__file__).resolve().parents[2]
 PAGES = ["accuracy", "coupling", "skips", "settling", "stability", "contraction", "wall_offset", "fused_solve",
          "kernel", "stability_defaults", "stability_long", "placement", "wo8_ladder", "stability_steep", "wo8_limit",
-         "planner", "threads", "goal", "calibrate_wo", "muscle_limit", "ciona"]
+         "planner", "threads", "goal", "calibrate_wo", "muscle_limit", "ciona", "uncertainty"]
 KEPT = [f"docs/studies/{p}.md" for p in PAGES] + ["results/reference/README.md"]
 # (module, flag): every page above comes from one of these
 ANALYSES = [("validation.accuracy", "--analyse-only"), ("validation.coupling", "--analyse-only"),
@@ -32,7 +32,8 @@ ANALYSES = [("validation.accuracy", "--analyse-only"), ("validation.coupling", "
             ("validation.stability_steep", "--analyse-only"), ("validation.wo8_limit", "--analyse-only"),
             ("benchmarks.planner", "--analyse-only"), ("benchmarks.threads", "--analyse-only"),
             ("validation.goal", "--analyse-only"), ("validation.calibrate_wo", "--analyse-only"),
-            ("validation.muscle_limit", "--analyse-only"), ("validation.ciona", "--analyse-only")]
+            ("validation.muscle_limit", "--analyse-only"), ("validation.ciona", "--analyse-only"),
+            ("validation.uncertainty", "--analyse-only")]
 
 
 def tracked_files():
