@@ -7,6 +7,7 @@ SCENE  ?= sweeps/scenes/peristalsis.yaml
 SET    ?= --set grid.nx=128 --set grid.ny=128 --set time.periods=1
 OUT    ?= results/run.nc
 PRESET ?= standard
+HEARTS ?= sweeps/hearts.yaml
 JOBS   ?= 2
 BACKEND ?= loky
 SCHEDULER ?=
@@ -43,9 +44,11 @@ sweep-wo sweep-freq: $(STAMP)
 	$(BIN)/sweepib plot results/$(@:sweep-%=%).nc
 
 ## the whole study as one page: runs what is missing of both sweeps (+ one snapshot run per
-## mechanism), then results/report/index.html and report.md. PRESET=quick|standard|paper
+## mechanism, + one run of each heart of HEARTS on its own grid: sweeps/hearts.yaml, the Ciona-sized
+## heart, about 5 min; HEARTS=none leaves it out), then results/report/index.html and report.md.
+## PRESET=quick|standard|converged|paper
 report: $(STAMP)
-	$(BIN)/sweepib report --preset $(PRESET) --jobs $(JOBS) --backend $(BACKEND) $(if $(SCHEDULER),--scheduler $(SCHEDULER))
+	$(BIN)/sweepib report --preset $(PRESET) --hearts $(HEARTS) --jobs $(JOBS) --backend $(BACKEND) $(if $(SCHEDULER),--scheduler $(SCHEDULER))
 
 ## the studies (python -m validation.<study>) and the performance benchmarks (python -m benchmarks.<name>):
 ## pages in docs/studies/, data in results/bench/

@@ -187,7 +187,8 @@ def _cmd_report(args) -> int:
     res = build_report(args.wo, None if args.freq == "none" else args.freq, preset=args.preset,
                        results=args.results, out=args.out, run=not args.no_run, n_jobs=args.jobs,
                        backend=args.backend, scheduler=args.scheduler, progress=not args.quiet,
-                       calibrated=None if args.calibrated == "none" else args.calibrated)
+                       calibrated=None if args.calibrated == "none" else args.calibrated,
+                       hearts=None if args.hearts == "none" else args.hearts)
     print(res["html"])
     print(res["markdown"])
     return 0
@@ -275,6 +276,9 @@ def _report_parser(sub) -> None:
     rp.add_argument("--calibrated", default="none",
                     help="the neuromechanical Wo sweep with k_muscle auto and calibrate, e.g. "
                          "sweeps/wo_calibrated.yaml: both curves and their contractions (default: none)")
+    rp.add_argument("--hearts", default="none",
+                    help="other hearts, one run each on its own grid, as extra rows of the signature tables "
+                         "(sweeps/hearts.yaml: the Ciona-sized heart; default none)")
     rp.add_argument("--results", default="results", help="results folder of the sweeps (default: results)")
     rp.add_argument("-o", "--out", help="report folder (default: RESULTS/report)")
     rp.add_argument("-j", "--jobs", type=_positive, default=2, help="worker processes, one thread each (default 2)")

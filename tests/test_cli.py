@@ -282,7 +282,8 @@ def test_a_gather_that_would_shrink_another_files_cube_needs_force(tmp_path, cap
 # ---------------------------------------------------------------------------
 
 def test_ctrl_c_exits_130_without_traceback_and_the_log_says_when(tmp_path):
-    f = sweep_file(tmp_path / "s.yaml", set={**TINY, "time.periods": 1.0}, grid={"fluid.wo": [1]})
+    # 2.5 periods: a loop of about 10 s on an idle core, so the signal 2.5 s after the log appears lands in it
+    f = sweep_file(tmp_path / "s.yaml", set={**TINY, "time.periods": 2.5}, grid={"fluid.wo": [1]})
     logs = tmp_path / "results" / "pm" / "logs"
     cmd = [sys.executable, "-m", "sweepib", "sweep", str(f), "--jobs", "1", "-q"]
     proc = subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
@@ -290,7 +291,7 @@ def test_ctrl_c_exits_130_without_traceback_and_the_log_says_when(tmp_path):
     deadline = time.monotonic() + 120
     while not list(logs.glob("*.log")) and time.monotonic() < deadline:
         time.sleep(0.05)
-    time.sleep(4.0)   # past the set-up, into the time loop
+    time.sleep(2.5)   # past the set-up (about 1 s), into the time loop
     os.killpg(proc.pid, signal.SIGINT)
     out, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err
@@ -298,7 +299,7 @@ def test_ctrl_c_exits_130_without_traceback_and_the_log_says_when(tmp_path):
     log, = logs.glob("*.log")
     text = log.read_text()
     t = re.search(r"run interrupted at t/T=([0-9.e+-]+) \(step (\d+) of (\d+)\): interrupted", text)
-    assert t and 0 < float(t.group(1)) < 1 and 0 < int(t.group(2)) < int(t.group(3)), text
+    assert t and 0 < float(t.group(1)) < 2.5 and 0 < int(t.group(2)) < int(t.group(3)), text
     # the rerun appends to the same log
     sweepib_job_lines = len(re.findall(r" job [0-9a-f]{16} ", text))
     subprocess.run(cmd + ["--no-gather"], cwd=tmp_path, capture_output=True, timeout=300)

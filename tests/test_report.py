@@ -88,9 +88,13 @@ def study(tmp_path_factory):
     freq = {"name": "freq", "preset": "none", "scene": str(SCENES / "neuromechanical.yaml"),
             "set": {**TINY, "time.periods": 0.05, "fluid.mu": 7.889324551327367e-06},
             "grid": {"mechanism.conduction": ["coupled", "constant"], "time.frequency": [0.5, 1.0, 2.0]}}
+    # the Ciona-sized heart on a coarse grid, for a few hundred steps: its row, not its numbers
+    hearts = {"name": "hearts", "preset": "none", "scenes": {"mechanism": {"ciona": str(SCENES / "ciona.yaml")}},
+              "set": {"grid.nx": 96, "grid.ny": 96, "time.periods": 0.02, "solver.fft_planner": "FFTW_ESTIMATE"}}
+    (root / "hearts.yaml").write_text(yaml.safe_dump(hearts, sort_keys=False))
     (root / "wo.yaml").write_text(yaml.safe_dump(wo, sort_keys=False))
     (root / "freq.yaml").write_text(yaml.safe_dump(freq, sort_keys=False))
-    argv = ["report", "--wo", str(root / "wo.yaml"), "--freq", str(root / "freq.yaml"),
+    argv = ["report", "--wo", str(root / "wo.yaml"), "--freq", str(root / "freq.yaml"), "--hearts", str(root / "hearts.yaml"),
             "--results", str(root / "results"), "--jobs", "2", "-q"]
     assert cli.main(argv) == 0
     return root, argv
@@ -136,14 +140,14 @@ def test_report_renders_in_chromium(study, chromium, tmp_path):
     assert "| peristalsis |" in md and "| neuromechanical |" in md
     # every signature cell is a verdict with its number or its reason (here: runs shorter than a period)
     header, rows = md_table(md, "## Signatures per mechanism and Womersley number")
-    assert len(rows) == 3 * 2
+    assert len(rows) == 3 * 2 + 1 and rows[-1][:2] == ["ciona", "1.3"]
     for row in rows:
         for h, cell in zip(header, row):
             if h.startswith(("peak flow", "bidirectional")):
                 verdict, _, why = cell.partition(": ")
                 assert verdict in VERDICTS and why, cell
     header, rows = md_table(md, "## Signatures per mechanism\n")
-    assert [r[0] for r in rows] == ["peristalsis", "impedance", "neuromechanical"]
+    assert [r[0] for r in rows] == ["peristalsis", "impedance", "neuromechanical", "ciona (other heart, Wo = 1.3)"]
     assert all(c.startswith(VERDICTS + ("mixed",)) for r in rows for c in r[2:5]), rows
     # the checker itself sees a broken image and an empty cell
     bad = out / "bad.html"
@@ -159,7 +163,7 @@ def test_rerun_is_free(study, capsys):
     before = {p: p.stat().st_mtime_ns for p in (root / "results").rglob("jobs/*.nc")}
     assert cli.main(argv) == 0
     after = {p: p.stat().st_mtime_ns for p in (root / "results").rglob("jobs/*.nc")}
-    assert before == after and len(before) == 6 + 6 + 3
+    assert before == after and len(before) == 6 + 6 + 1 + 3
 
 
 # ---------------------------------------------------------------------------
@@ -211,7 +215,7 @@ def test_every_signature_cell_is_a_verdict_with_its_number_or_reason():
     from sweepib.study.report.page import Page
 
     cube, exact = _signature_cube()
-    study = SimpleNamespace(wo_cube=cube, other={}, w1=1.0, mechanisms=cube.mechanism.values.tolist(),
+    study = SimpleNamespace(wo_cube=cube, hearts_cube=None, other={}, w1=1.0, mechanisms=cube.mechanism.values.tolist(),
                             fq_cube=None, fq_mechanisms={"neuromechanical"})
     page = Page()
     signature_tables(page, study)

@@ -26,7 +26,7 @@ log = logging.getLogger(__name__)
 def build_report(wo="sweeps/wo.yaml", freq="sweeps/freq.yaml", *, preset: str | None = None,
                  results="results", out=None, run: bool = True, n_jobs: int = 2, backend: str = "loky",
                  scheduler: str | None = None, progress: bool = True, embed: bool = True,
-                 calibrated=None) -> dict:
+                 calibrated=None, hearts=None) -> dict:
     """Run what is missing, then write ``<out>/index.html`` and ``<out>/report.md``.
 
     Parameters
@@ -54,6 +54,10 @@ def build_report(wo="sweeps/wo.yaml", freq="sweeps/freq.yaml", *, preset: str | 
     calibrated : path, mapping or None
         The neuromechanical Wo sweep over ``k_muscle`` (``auto``, ``calibrate``:
         sweeps/wo_calibrated.yaml); None: no such section.
+    hearts : path, mapping or None
+        Other hearts, one run per ``mechanism`` label (sweeps/hearts.yaml: the
+        Ciona-sized heart), each on its own grid with the file's own preset,
+        shown as extra rows of the signature tables; None: none.
 
     Returns
     -------
@@ -63,7 +67,8 @@ def build_report(wo="sweeps/wo.yaml", freq="sweeps/freq.yaml", *, preset: str | 
     out = Path(out) if out is not None else Path(results) / "report"
     out.mkdir(parents=True, exist_ok=True)
     study = gather_study(wo, freq, preset=preset, results=results, out=out, run=run, n_jobs=n_jobs,
-                         backend=backend, scheduler=scheduler, progress=progress, calibrated=calibrated)
+                         backend=backend, scheduler=scheduler, progress=progress, calibrated=calibrated,
+                         hearts=hearts)
     page = Page()
     for section in SECTIONS:
         section(page, study)

@@ -162,6 +162,20 @@ def over_wo(rows: list, label: str) -> str:
     return "; ".join(out)
 
 
+def other_hearts(study):
+    """(label, Wo, cube cell) of each run of the report's other hearts (none without that sweep)."""
+    from ...scene import scene_from_yaml
+    cube = study.hearts_cube
+    if cube is None:
+        return []
+    out = []
+    for label in cube.mechanism.values.tolist():
+        c = cube.sel(mechanism=label)
+        text = str(c.scene.values) if "scene" in c else ""
+        out.append((label, scene_from_yaml(text).wo if text else float("nan"), c))
+    return out
+
+
 def signature_tables(page, study) -> None:
     """The claims per mechanism (over Wo), then per mechanism and Wo."""
     cube, other, w1 = study.wo_cube, study.other, study.w1
@@ -179,6 +193,12 @@ def signature_tables(page, study) -> None:
         summary.append([mech, pm(c1) if str(c1.status.values) == "ok" else f"job {c1.status.values}",
                         nonlinear(mech, study)[1], over_wo(ptw, "ratio"), over_wo(bid, "fronts from s/L ="),
                         backflow(c1)])
+    for label, wo, c in other_hearts(study):
+        (pv, pt), (bv, bt) = peak_to_wave(c), bidirectional(c)
+        u = pm(c) if str(c.status.values) == "ok" else f"{NA}: job {c.status.values}"
+        summary.append([f"{label} (other heart, Wo = {g(wo, 2)})", u, f"{UNKNOWN}: not swept (one run)",
+                        pt, bt, backflow(c)])
+        detail.append([label, g(wo, 2), u, wave_speed(c), pt, bt, backflow(c)])
     page.h(2, "Signatures per mechanism")
     page.table(["mechanism", f"mean flow u/U (Wo = {w1:g})", "nonlinear frequency–flow relation",
                 "peak flow exceeds the wave speed (peak-to-wave ratio)", "bidirectional contraction wave",
@@ -186,7 +206,8 @@ def signature_tables(page, study) -> None:
         "Each of the paper's claims as a verdict over the swept Wo: holds, does not hold, or not measurable "
         "(the reason per Wo is in the next table). Nonlinear: the affine fit u = a + b f of u_mean against "
         f"frequency misses it by r₁ > {NONLINEAR_RESIDUAL:g} (RMS residual / RMS u_mean; r₀: the fit "
-        "through the origin), per conduction mode (mixed: the modes differ). " + WAVE_METHOD))
+        "through the origin), per conduction mode (mixed: the modes differ). Other hearts (sweepib report "
+        "--hearts) are one run each on their own grid, at their own Wo. " + WAVE_METHOD))
     page.h(2, "Signatures per mechanism and Womersley number")
     page.table(["mechanism", "Wo", "u_mean (u/U)", "contraction wave speed", "peak flow exceeds the wave speed",
                 "bidirectional contraction wave", "back-flow between beats"], detail,

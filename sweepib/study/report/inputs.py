@@ -32,7 +32,9 @@ class Study:
     errors: ErrorTable
     figures: dict = field(default_factory=dict)   # wo_mean, wo_t, freq (list), runs {mech: {trace, snapshots}}, calibrated
     cal_sweep: object | None = None   # the neuromechanical Wo sweep with k_muscle auto and calibrate
-    cal_cube: object | None = None   # wo_mean, wo_t, freq (list), runs {mech: {trace, snapshots}}
+    cal_cube: object | None = None
+    hearts_sweep: object | None = None   # other hearts, one run each (sweeps/hearts.yaml)
+    hearts_cube: object | None = None
 
     @property
     def preset(self) -> str:
@@ -64,7 +66,8 @@ class Study:
     def cubes(self) -> list:
         """(name, cube) of every cube the study has."""
         named = [("Womersley sweep", self.wo_cube), ("frequency sweep", self.fq_cube),
-                 ("k_muscle auto and calibrate", self.cal_cube), ("snapshot runs", self.runs_cube)]
+                 ("k_muscle auto and calibrate", self.cal_cube), ("other hearts", self.hearts_cube),
+                 ("snapshot runs", self.runs_cube)]
         return [(n, c) for n, c in named if c is not None]
 
 
@@ -126,12 +129,15 @@ def _run_figures(runs_cube, jobs: Path, out: Path) -> dict:
     return figs
 
 
-def gather_study(wo, freq, *, preset, results, out: Path, calibrated=None, **run_kw) -> Study:
+def gather_study(wo, freq, *, preset, results, out: Path, calibrated=None, hearts=None, **run_kw) -> Study:
     """Run (``run_kw["run"]``) or only gather what the report needs, and draw it.
 
     ``wo``, ``freq``: sweep files or mappings (``freq`` None: no frequency
-    sweep); ``calibrated``: the Wo sweep over ``k_muscle`` (auto, calibrate), or None; ``run_kw``: ``run``, ``n_jobs``, ``backend``, ``scheduler``,
-    ``progress`` as for :func:`sweepib.study.executors.run_sweep`.
+    sweep); ``calibrated``: the Wo sweep over ``k_muscle`` (auto, calibrate), or None;
+    ``hearts``: a sweep of other hearts, one run per ``mechanism`` label, run
+    with its own preset (not ``preset``), or None; ``run_kw``: ``run``,
+    ``n_jobs``, ``backend``, ``scheduler``, ``progress`` as for
+    :func:`sweepib.study.executors.run_sweep`.
     """
     from ...plot import calibration_figure, plot_cube
     from ..layout import Layout
@@ -151,9 +157,15 @@ def gather_study(wo, freq, *, preset, results, out: Path, calibrated=None, **run
         raise SceneError(f"{cal_sweep.source}: the calibration figure needs a k_muscle x wo sweep, "
                          f"got dims {cal_sweep.dims()}")
     cal_cube = _cube(cal_sweep, results=results, **run_kw) if cal_sweep is not None else None
+    hearts_sweep = load_sweep(hearts) if hearts is not None else None
+    if hearts_sweep is not None and hearts_sweep.dims() != ["mechanism"]:
+        raise SceneError(f"{hearts_sweep.source}: the other hearts need one run per `scenes: mechanism:` label "
+                         f"and no other axis, got dims {hearts_sweep.dims()}")
+    hearts_cube = _cube(hearts_sweep, results=results, **run_kw) if hearts_sweep is not None else None
     study = Study(wo_sweep=wo_sweep, fq_sweep=fq_sweep, snap_sweep=snap_sweep, wo_cube=wo_cube,
                   fq_cube=fq_cube, runs_cube=runs_cube, runs_shown=out / snap_sweep.name / "jobs",
-                  errors=error_table(wo_sweep.preset), cal_sweep=cal_sweep, cal_cube=cal_cube)
+                  errors=error_table(wo_sweep.preset), cal_sweep=cal_sweep, cal_cube=cal_cube,
+                  hearts_sweep=hearts_sweep, hearts_cube=hearts_cube)
     # figures (sweepib.plot draws them; the report only places them)
     wo_mean, wo_t = (plot_cube(wo_cube, out / "wo") + [None])[:2]
     study.figures = {"wo_mean": wo_mean, "wo_t": wo_t,
