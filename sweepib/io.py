@@ -236,9 +236,11 @@ def finished_cells(path) -> dict[str, xr.Dataset]:
     cube = read(path)
     sweep_dims = cube.status.dims
     undo = {f"run_{c}": c for c in cube.coords}          # build_cube's renaming of swept names
-    own = ("status", "reason", "job", "scene", "fft_plans", *CUBE_ATTRS, *OPTIONAL_CUBE_ATTRS)
+    from .study.bands import BAND_VARIABLES
+    own = ("status", "reason", "job", "scene", "fft_plans", *CUBE_ATTRS, *OPTIONAL_CUBE_ATTRS, *BAND_VARIABLES)
     names = [n for n, v in cube.data_vars.items() if v.dims[:len(sweep_dims)] == sweep_dims
              and len(v.dims) - len(sweep_dims) <= 1 and undo.get(n, n) not in own
+             and set(v.dims[len(sweep_dims):]) <= {"time", *_RAGGED}
              and np.issubdtype(v.dtype, np.number)]   # (an analysis's own labels are not job values)
     cells = {}
     for index in np.ndindex(cube.status.shape):

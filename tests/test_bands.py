@@ -124,3 +124,23 @@ def test_a_bad_converge_block_names_its_key(tmp_path, bad, message):
 def test_a_sweep_may_not_set_what_the_ladder_sets(tmp_path):
     with pytest.raises(SceneError, match=r"set.grid.nx: grid.nx is also set by preset .*converge"):
         load_sweep(_sweep(_preset(tmp_path, CONVERGE), ("peristalsis",), (1,), **{"grid.nx": 96}))
+
+
+@pytest.mark.filterwarnings("error::UserWarning")   # (a leaked per-level variable: duplicate dims)
+def test_a_clone_without_job_files_keeps_the_finest_cells_and_says_what_the_band_lacks(tmp_path):
+    """A clone keeps the cube, not the jobs folder. The converged cube holds
+    the finest level's cells only, so a gather from the cube alone keeps
+    those, turns the coarser levels missing and says the band has one level;
+    nothing from the band variables leaks into the kept cells."""
+    import shutil
+    sweep = _sweep(_preset(tmp_path, CONVERGE), ("peristalsis",), (1,))
+    results = tmp_path / "r"
+    first = io.read(run_sweep(sweep, results=results, n_jobs=2, progress=False).cube)
+    shutil.rmtree(results / "bands" / "jobs")
+    from sweepib.study.gather import gather
+    again = io.read(gather(sweep, results=results))
+    assert again.u_mean.item() == first.u_mean.item()          # the finest level's cell is kept
+    assert list(again.status_level.values.ravel()) == ["missing", "missing", "ok"]
+    assert np.isfinite(first.u_mean_error.item()) and np.isnan(again.u_mean_error.item())
+    assert again.u_mean_error_method.item().startswith("one level")
+    assert set(again.u_mean_level.dims) == {"mechanism", "wo", "level"}
