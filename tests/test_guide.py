@@ -4,7 +4,7 @@ from pathlib import Path
 import pytest
 
 from sweepib.analysis.summary import OUTPUT_VARIABLES, SUMMARY_VARIABLES
-from sweepib.io import CUBE_ATTRS, OPTIONAL_CUBE_ATTRS
+from sweepib.study.cube import CUBE_ATTRS, OPTIONAL_CUBE_ATTRS
 from sweepib.mechanisms import MECHANISMS
 
 OUTPUTS = Path(__file__).resolve().parents[1] / "docs" / "guide" / "outputs.md"

@@ -25,6 +25,7 @@ from sweepib.study.sweepfile import load_sweep
 from sweepib.scene import scene_from_yaml
 from sweepib.run.simulation import Simulation
 from sweepib.study.layout import Layout
+from sweepib.study.cube import add_nonlinearity
 from sweepib.study.gather import gather
 from sweepib.study.executors import run_job, run_sweep
 
@@ -461,7 +462,7 @@ def test_nonlinearity_of_known_curves():
                        "status": (("conduction", "frequency"), status.astype(str))},
                       coords={"conduction": ["a", "b", "c"],
                               "frequency": ("frequency", f, {"scene_key": "time.frequency"})})
-    out = io.add_nonlinearity(cube)
+    out = add_nonlinearity(cube)
     r = out.nonlinearity
     assert float(r.sel(conduction="a", fit="origin")) < 1e-12 and float(r.sel(conduction="b", fit="affine")) < 1e-12
     assert float(r.sel(conduction="b", fit="origin")) > 0.05
@@ -485,7 +486,7 @@ def test_analysis_doc_code_runs_on_tiny_cubes(cube, tmp_path, monkeypatch):
     freq = wo.rename(mechanism="conduction", wo="frequency").assign_coords(
         conduction=["coupled", "constant"], frequency=[0.5, 1.0])
     freq.attrs["sweep_name"] = "freq"
-    io.write(io.add_nonlinearity(freq), tmp_path / "results" / "freq.nc")
+    io.write(add_nonlinearity(freq), tmp_path / "results" / "freq.nc")
     monkeypatch.chdir(tmp_path)
     monkeypatch.setenv("MPLBACKEND", "Agg")
     text = (ROOT / "docs" / "analysis.md").read_text()

@@ -19,7 +19,6 @@ import argparse
 import math
 from pathlib import Path
 
-import numpy as np
 import yaml
 
 from sweepib import io

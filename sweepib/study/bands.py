@@ -19,7 +19,7 @@ from ..scene.presets import Convergence, ErrorTable
 CONVENTIONS = "CF-1.8"
 
 #: What a gather adds to a cube here: not job values (a rebuild of the cube from
-#: its own cells, sweepib.io.finished_cells, leaves them out and forms them again).
+#: its own cells, sweepib.study.cube.finished_cells, leaves them out and forms them again).
 BAND_VARIABLES = ("u_mean_error", "u_mean_error_method", "u_mean_error_grid", "u_mean_error_members",
                   "u_mean_extrapolated", "u_mean_order", "u_mean_level", "status_level", "job_level", "h_level",
                   "u_mean_member")

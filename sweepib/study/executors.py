@@ -31,6 +31,7 @@ import yaml
 
 from ..errors import SceneError
 from ..files import atomic_write_text
+from .cube import finished_cells
 from .gather import check_shrink, gather_jobs, job_attrs, job_source, rehash
 from .layout import FINISHED, Layout, job_status, set_aside
 from .planner import expand
@@ -252,7 +253,7 @@ def plan(sweep: Sweep | str | os.PathLike | dict, *, preset: str | None = None,
          jobs: list[Job] | None = None):
     """Every job of a sweep with what is already known of it, without running
     anything: ``(jobs, states, kept)``, ``states[i]`` a :class:`JobState`,
-    ``kept`` the cells of the last cube (:func:`sweepib.io.finished_cells`).
+    ``kept`` the cells of the last cube (:func:`sweepib.study.cube.finished_cells`).
 
     With ``act`` (what :func:`run_sweep` does, holding the sweep's lock),
     unreadable job files are set aside (:func:`set_aside`) and finished job
@@ -266,7 +267,7 @@ def plan(sweep: Sweep | str | os.PathLike | dict, *, preset: str | None = None,
     jobs = expand(sweep) if jobs is None else jobs
     layout = Layout(Path(results).resolve(), sweep.name)
     allowed = ("ok",) if retry_failed else FINISHED
-    kept = io.finished_cells(layout.cube)   # jobs gathered before whose files are gone
+    kept = finished_cells(layout.cube)   # jobs gathered before whose files are gone
     states = []
     for job in jobs:
         path, aside, source = layout.job_file(job.digest), None, "file"

@@ -12,6 +12,7 @@ import yaml
 from ..errors import SceneError
 from ..scene.presets import error_table
 from . import bands
+from .cube import add_nonlinearity, build_cube, finished_cells
 from .layout import Layout, job_status, set_aside
 from .planner import expand
 from .sweepfile import Job, Sweep, load_sweep
@@ -128,12 +129,12 @@ def gather(sweep: Sweep | str | os.PathLike | dict, *, preset: str | None = None
     with status ``missing``, excluded points ``excluded``. A job whose file
     is gone (a clone keeps the cube, not the jobs folder) keeps its cell of
     the cube being replaced, if that cube holds it
-    (:func:`sweepib.io.finished_cells`). The per-run signatures
+    (:func:`sweepib.study.cube.finished_cells`). The per-run signatures
     (:data:`sweepib.analysis.summary.SUMMARY_VARIABLES`: ``u_peak``,
     ``backflow_fraction`` ... per pulse, ``wave_speed``, ``bidirectional``,
     ``peak_to_wave`` ...) are always there (NaN where not measured); a
     ``time.frequency`` axis adds ``nonlinearity`` of u_mean(f)
-    (:func:`sweepib.io.add_nonlinearity`).
+    (:func:`sweepib.study.cube.add_nonlinearity`).
 
     A job file that cannot be read (truncated, empty) is set aside
     (renamed ``<digest>.nc.unreadable``, never deleted) and its cell is
@@ -147,7 +148,7 @@ def gather(sweep: Sweep | str | os.PathLike | dict, *, preset: str | None = None
     if not isinstance(sweep, Sweep):
         sweep = load_sweep(sweep, preset)
     layout = Layout(Path(results).resolve(), sweep.name)
-    jobs, kept = expand(sweep), io.finished_cells(layout.cube)
+    jobs, kept = expand(sweep), finished_cells(layout.cube)
     for job in jobs:
         path = layout.job_file(job.digest)
         why = io.unreadable(path) if path.exists() else None
@@ -242,14 +243,14 @@ def gather_jobs(sweep: Sweep, jobs: list[Job], layout: Layout, kept: dict) -> Pa
         "preset_overrides": yaml.safe_dump(sweep.preset_overrides, sort_keys=False),
         "jobs_folder": str(layout.jobs), "n_jobs": len(jobs),
     }
-    cube = io.build_cube(dims, extra, cells, attrs)
+    cube = build_cube(dims, extra, cells, attrs)
     if sweep.convergence is not None:
         cube = bands.converged(cube, sweep.convergence, bands.level_sizes(jobs, sweep.dims()))
     else:
         cube = bands.table_bands(cube, error_table(sweep.preset), bands.scenes_by_index(jobs))
     for axis in sweep.axes:   # frequency sweeps: how far u_mean(f) is from linear
         if axis.keys and axis.keys[0] == "time.frequency":
-            cube = io.add_nonlinearity(cube, axis.name)
+            cube = add_nonlinearity(cube, axis.name)
     io.write(cube, layout.cube)
     counts = {}
     for s in cube.status.values.ravel():
