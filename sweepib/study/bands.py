@@ -95,11 +95,6 @@ def table_bands(cube: xr.Dataset, table: ErrorTable, scenes: dict) -> xr.Dataset
     return _link(cube)
 
 
-def _finest_ok(status_levels) -> int | None:
-    ok = [i for i, s in enumerate(status_levels) if str(s) == "ok"]
-    return ok[-1] if ok else None
-
-
 def converged(cube: xr.Dataset, conv: Convergence, h: list[float]) -> xr.Dataset:
     """A cube with ``level`` (and ``member``) dims reduced to the cells' best
     estimate and band.
@@ -119,13 +114,12 @@ def converged(cube: xr.Dataset, conv: Convergence, h: list[float]) -> xr.Dataset
     levels_u, levels_status = base.u_mean, base.status
     swept = [c for c in cube.coords if {"level", "member"} & set(cube[c].dims)]
     out = finest.drop_vars([c for c in swept if c in finest.coords])
-    dims = [d for d in out.status.dims]
+    dims = list(out.status.dims)
     shape = out.status.shape
     grid_err, order, extrap = (np.full(shape, np.nan) for _ in range(3))
     member_err, total = np.full(shape, np.nan), np.full(shape, np.nan)
     u_best = np.full(shape, np.nan)
     how = np.full(shape, "", dtype=object)
-    status = out.status.values.astype(object).copy()
     for index in np.ndindex(*shape):
         sel = dict(zip(dims, index))
         st = levels_status.isel(sel).values
@@ -162,7 +156,6 @@ def converged(cube: xr.Dataset, conv: Convergence, h: list[float]) -> xr.Dataset
     out["u_mean_order"] = (dims, order, {"units": "1", "long_name": "order of convergence the band used "
                                          "(observed from three levels, or the preset's measured order)"})
     out["u_mean_error_method"] = (dims, how.astype(str), _METHOD)
-    out["status"] = (dims, status.astype(str), cube.status.attrs)
     level_attrs = dict(cube.level.attrs)
     out = out.assign_coords(level=("level", cube.level.values, level_attrs))
     out["u_mean_level"] = (dims + ["level"], levels_u.transpose(*dims, "level").values,
@@ -190,7 +183,3 @@ def level_sizes(jobs, dims: list[str]) -> list[float]:
     for job in jobs:
         h.setdefault(job.index[at], job.scene.grid.h)
     return [h[i] for i in sorted(h)]
-
-
-def scenes_by_index(jobs) -> dict:
-    return {job.index: job.scene for job in jobs}

@@ -247,7 +247,7 @@ def gather_jobs(sweep: Sweep, jobs: list[Job], layout: Layout, kept: dict) -> Pa
     if sweep.convergence is not None:
         cube = bands.converged(cube, sweep.convergence, bands.level_sizes(jobs, sweep.dims()))
     else:
-        cube = bands.table_bands(cube, error_table(sweep.preset), bands.scenes_by_index(jobs))
+        cube = bands.table_bands(cube, error_table(sweep.preset), {j.index: j.scene for j in jobs})
     for axis in sweep.axes:   # frequency sweeps: how far u_mean(f) is from linear
         if axis.keys and axis.keys[0] == "time.frequency":
             cube = add_nonlinearity(cube, axis.name)
