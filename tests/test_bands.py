@@ -144,3 +144,11 @@ def test_a_clone_without_job_files_keeps_the_finest_cells_and_says_what_the_band
     assert np.isfinite(first.u_mean_error.item()) and np.isnan(again.u_mean_error.item())
     assert again.u_mean_error_method.item().startswith("one level")
     assert set(again.u_mean_level.dims) == {"mechanism", "wo", "level"}
+
+
+def test_a_converge_note_reaches_its_mechanisms_cells_only(tmp_path):
+    conv = {"converge": {**CONVERGE["converge"], "notes": {"peristalsis": "no grid limit here"}}}
+    sweep = _sweep(_preset(tmp_path, conv), ("peristalsis", "impedance"), (1,))
+    cube = io.read(run_sweep(sweep, results=tmp_path / "r", n_jobs=2, progress=False).cube)
+    assert str(cube.u_mean_error_method.sel(mechanism="peristalsis", wo=1).values).endswith("; no grid limit here")
+    assert "no grid limit" not in str(cube.u_mean_error_method.sel(mechanism="impedance", wo=1).values)

@@ -22,6 +22,11 @@ converge:
     grid.nx: [128, 192, 256]
     grid.ny: [80, 120, 160]
   order: 1.0
+  notes:
+    peristalsis: at Wo 4-8 the SPEC's wall beams, whose force at the cosine bump's edges grows as
+      ds^-2, keep the ladder from converging up to 512 x 320 (docs/studies/wo8_ladder.md); without
+      beams its limit is about 2.41 U (Wo 4) and 2.54 U (Wo 8), docs/studies/wo8_limit.md; the band
+      is of this ladder, not of a grid limit
   members:
     key: fluid.rho
     relative: [0.0, 1.0e-10, 2.0e-10]

@@ -199,6 +199,9 @@ class Convergence:
         Members run on the coarsest level only.
     source : str
         Where the choices are measured.
+    notes : dict mechanism -> str
+        What a band of that mechanism does not say (e.g. a ladder without a
+        grid limit), added to each of its cells' ``u_mean_error_method``.
     """
 
     preset: str
@@ -208,9 +211,10 @@ class Convergence:
     members: tuple = (0.0,)
     member_mechanisms: tuple = ()
     source: str = ""
+    notes: dict = field(default_factory=dict)
 
 
-_CONVERGE_KEYS = ("levels", "order", "members", "source")
+_CONVERGE_KEYS = ("levels", "order", "members", "source", "notes")
 _MEMBER_KEYS = ("key", "relative", "mechanisms")
 
 
@@ -247,8 +251,12 @@ def convergence(name: str | None) -> Convergence | None:
     unknown = sorted(set(members) - set(_MEMBER_KEYS))
     if unknown:
         raise SceneError(f"{src}: converge.members.{unknown[0]}: unknown key; known: {list(_MEMBER_KEYS)}")
+    notes = spec.get("notes") or {}
+    from ..mechanisms import MECHANISMS
+    if not isinstance(notes, dict) or any(m not in MECHANISMS or not isinstance(t, str) for m, t in notes.items()):
+        raise SceneError(f"{src}: converge.notes: expected a mapping mechanism -> text, got {notes!r}")
     out = dict(preset=name, levels={k: tuple(v) for k, v in levels.items()}, order=order,
-               source=str(spec.get("source", "")))
+               source=str(spec.get("source", "")), notes=dict(notes))
     if members:
         key = members.get("key")
         if not isinstance(key, str):
@@ -262,7 +270,6 @@ def convergence(name: str | None) -> Convergence | None:
         if eps[0] != 0 or len(set(eps)) != len(eps) or any(abs(e) >= 1e-3 for e in eps):
             raise SceneError(f"{src}: converge.members.relative: {list(eps)}: the first must be 0, the others "
                              "distinct and below 1e-3 in size (a perturbation, not another scene)")
-        from ..mechanisms import MECHANISMS
         mechs = members.get("mechanisms")
         if not isinstance(mechs, list) or not mechs or any(m not in MECHANISMS for m in mechs):
             raise SceneError(f"{src}: converge.members.mechanisms: expected a list of mechanisms from "

@@ -95,7 +95,7 @@ def table_bands(cube: xr.Dataset, table: ErrorTable, scenes: dict) -> xr.Dataset
     return _link(cube)
 
 
-def converged(cube: xr.Dataset, conv: Convergence, h: list[float]) -> xr.Dataset:
+def converged(cube: xr.Dataset, conv: Convergence, h: list[float], mechanisms: dict) -> xr.Dataset:
     """A cube with ``level`` (and ``member``) dims reduced to the cells' best
     estimate and band.
 
@@ -106,7 +106,9 @@ def converged(cube: xr.Dataset, conv: Convergence, h: list[float]) -> xr.Dataset
     (``u_mean_error_grid``) and the members' prediction half-width
     (``u_mean_error_members``, where there are members);
     ``u_mean_extrapolated`` and ``u_mean_order`` are the Richardson value and
-    the order used. ``h``: the cell size of each level.
+    the order used. ``h``: the cell size of each level; ``mechanisms``:
+    position of a cell (the reduced cube's dims) -> its mechanism, for the
+    preset's ``notes``.
     """
     has_members = "member" in cube.dims
     base = cube.isel(member=0) if has_members else cube
@@ -143,7 +145,8 @@ def converged(cube: xr.Dataset, conv: Convergence, h: list[float]) -> xr.Dataset
             errs.append(member_err[index])
             parts.append(f"members: {int(np.isfinite(mine).sum())} on the coarsest level, prediction half-width")
         total[index] = combine(*errs)
-        how[index] = "; ".join(parts)
+        note = conv.notes.get(mechanisms.get(index, ""))
+        how[index] = "; ".join(parts + ([note] if note else []))
     out["u_mean"] = (dims, u_best, dict(cube.u_mean.attrs, long_name="u_mean of the finest level (the estimate "
                                                                       "u_mean_error is around)"))
     out["u_mean_error"] = (dims, total, dict(ERROR_ATTRS, comment="quadrature sum of u_mean_error_grid and "
@@ -174,6 +177,12 @@ def converged(cube: xr.Dataset, conv: Convergence, h: list[float]) -> xr.Dataset
                                 f"{list(conv.member_mechanisms)}" if conv.member_key else "")
                              + (f"; {conv.source}" if conv.source else ""))
     return _link(out)
+
+
+def cell_mechanisms(jobs, dims: list[str]) -> dict:
+    """Position in the reduced cube (no level, member dims) -> the cell's mechanism."""
+    keep = [i for i, d in enumerate(dims) if d not in ("level", "member")]
+    return {tuple(job.index[i] for i in keep): job.scene.mechanism.name for job in jobs}
 
 
 def level_sizes(jobs, dims: list[str]) -> list[float]:

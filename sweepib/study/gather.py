@@ -245,7 +245,8 @@ def gather_jobs(sweep: Sweep, jobs: list[Job], layout: Layout, kept: dict) -> Pa
     }
     cube = build_cube(dims, extra, cells, attrs)
     if sweep.convergence is not None:
-        cube = bands.converged(cube, sweep.convergence, bands.level_sizes(jobs, sweep.dims()))
+        cube = bands.converged(cube, sweep.convergence, bands.level_sizes(jobs, sweep.dims()),
+                               bands.cell_mechanisms(jobs, sweep.dims()))
     else:
         cube = bands.table_bands(cube, error_table(sweep.preset), {j.index: j.scene for j in jobs})
     for axis in sweep.axes:   # frequency sweeps: how far u_mean(f) is from linear
