@@ -286,8 +286,11 @@ def test_ctrl_c_exits_130_without_traceback_and_the_log_says_when(tmp_path):
     f = sweep_file(tmp_path / "s.yaml", set={**TINY, "time.periods": 2.5}, grid={"fluid.wo": [1]})
     logs = tmp_path / "results" / "pm" / "logs"
     cmd = [sys.executable, "-m", "sweepib", "sweep", str(f), "--jobs", "1", "-q"]
+    # its own group, so Ctrl-C reaches the workers too; SIGINT's default action restored, for a suite started
+    # in the background (a non-interactive shell's `cmd &` ignores SIGINT, and the child would inherit that)
     proc = subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)   # its own group: Ctrl-C reaches the workers too
+                            start_new_session=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.monotonic() + 120
     while not list(logs.glob("*.log")) and time.monotonic() < deadline:
         time.sleep(0.05)
