@@ -22,13 +22,16 @@ import math
 import numpy as np
 
 from sweepib import io
+from sweepib.run.calibration import K_SPAN, MAX_RUNS
 from sweepib.study.executors import run_sweep
 from validation.lib.pages import BENCH, DOCS, SWEEP_SCENES, fmt, kept_cube, opening, parts_parser, write_page
 
 # what the kept runs show (the page's headline): restate it when the study is rerun
-HEADLINE = ("Partly measured (Wo 0.3 and 0.5 of 0.3-16): `calibrate` brings the first beat to 0.807 and 0.781 "
-            "(`auto`: 0.699 and 0.772) with k_muscle 1.78e4 and 6970 N/m^3 (3.1x and 1.2x the law's 5780) in 3 and "
-            "2 one-beat runs, and raises u_mean by 20.5 % and 10.8 %; `auto` stays the default.")
+HEADLINE = ("At `standard`, `calibrate` brings the first beat within 0.80 ± 0.02 at Wo 0.3-8 (0.781-0.811; `auto`: "
+            "0.699-0.916) with k_muscle from 3.1x the law's 5780 N/m^3 at Wo 0.3 down to its bound, 1/30, at Wo 8, and "
+            "ends `bound` at Wo 16 (0.853 at 1/30); its u_mean rises from 0.135 U to 1.86 U at Wo 2 and falls to 0.042 U "
+            "at Wo 8 (`auto`: 0.112 U to 3.76 U); at 256 x 160 it converges at Wo 1 only (Wo 0.3 `unstable`, Wo 8 "
+            "`budget`); `auto` stays the default.")
 
 OUT = BENCH
 SCENE = str(SWEEP_SCENES / "neuromechanical.yaml")
@@ -60,7 +63,7 @@ def _num(x, name):
 
 def table(cube, title) -> list[str]:
     wos = cube.wo.values.tolist()
-    lines = ["", title, "",
+    lines = [title, "",
              "| Wo | k_muscle auto | contraction per beat, auto | u_mean auto | k_muscle calibrated | first-beat "
              "contraction (calibration) | runs | calibration wall (s) | contraction per beat, calibrated | "
              "u_mean calibrated | calibrated against auto | job wall, calibrated (s) |",
@@ -94,17 +97,21 @@ def main():
     std = io.read(kept_cube(PARTS["standard"], OUT))
     lines = opening("Neuromechanical pumping across Wo at the requested contraction: `k_muscle: calibrate` "
                     "against `auto`", HEADLINE, ".venv/bin/python -m validation.calibrate_wo --analyse-only")
-    lines += ["Command: `.venv/bin/python -m validation.calibrate_wo` (jobs under `results/bench/calibrate-wo/` "
-              "and `calibrate-wo-fine/`, calibrations cached in `results/bench/_calibration/`, cubes "
-              "`results/bench/calibrate-wo*.nc`). The neuromechanical scene of `sweeps/wo.yaml` at 1 Hz, "
-              "preset `standard` (128 x 80, cropped box, 4 periods, divergence-free coupling), `k_muscle: auto` "
-              f"and `k_muscle: calibrate` (first beat within ± {TOLERANCE:g} of {TARGET:g}; "
-              "`sweepib.run.calibration`)."]
     lines += table(std, "`standard` (128 x 80), sweep `calibrate-wo`.")
     fine_nc = OUT / f"{PARTS['fine']['name']}.nc"
     if (OUT / PARTS["fine"]["name"]).exists() or fine_nc.exists():
         fine = io.read(kept_cube(PARTS["fine"], OUT))
-        lines += table(fine, "256 x 160 (the same box, 4 periods), sweep `calibrate-wo-fine`.")
+        lines += ["", *table(fine, "256 x 160 (the same box, 4 periods), sweep `calibrate-wo-fine`.")]
+    lines += ["", "## Method", "",
+              "Command: `.venv/bin/python -m validation.calibrate_wo` (jobs under `results/bench/calibrate-wo/` "
+              "and `calibrate-wo-fine/`, calibrations cached in `results/bench/_calibration/`, cubes "
+              "`results/bench/calibrate-wo*.nc`). The neuromechanical scene of `sweeps/wo.yaml` at 1 Hz, "
+              "preset `standard` (128 x 80, cropped box, 4 periods, divergence-free coupling), `k_muscle: auto` "
+              f"and `k_muscle: calibrate` (first beat within ± {TOLERANCE:g} of {TARGET:g}, at most {MAX_RUNS} "
+              f"one-beat runs, k_muscle within auto / {K_SPAN:g} ... auto x {K_SPAN:g}; "
+              "`sweepib.run.calibration`). A beat's contraction is 1 - (the smallest gap over the heart in that "
+              "period) / d; a failed calibration makes no run, and its row gives the calibration's status and "
+              "nearest try."]
     page = DOCS / "calibrate_wo.md"
     write_page(page, "\n".join(lines) + "\n\n", MARKER)
     print(page)
