@@ -30,8 +30,8 @@ from validation.lib.pages import BENCH, DOCS, ROOT, fmt, opening, write_page
 
 HEADLINE = ("The `converged` band holds the finer kept run in 11 of 11 cells where one is kept, but it is wide: "
             "on the 6 cells with all three levels kept (peristalsis and neuromechanical pumping at Wo 2, 4, 8) "
-            "12-13 % of u_mean for peristalsis and 19-33 % for neuromechanical pumping, 1.1-6.3x the actual "
-            "error; every one of those ladders is oscillatory, so no cell meets the 5 % aim.")
+            "12-13 % of u_mean for peristalsis and 19-36 % for neuromechanical pumping, 1.1-8.5x the actual "
+            "error; 5 of those 6 ladders are oscillatory, so no cell meets the 5 % aim.")
 PAGE = DOCS / "uncertainty.md"
 MARKER = "<!-- uncertainty-tables:end -->"
 COMMAND = ".venv/bin/python -m validation.uncertainty"
