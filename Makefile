@@ -12,7 +12,7 @@ JOBS   ?= 2
 BACKEND ?= loky
 SCHEDULER ?=
 
-.PHONY: all run test check-docs sweep-wo sweep-freq report bench bench-stability bench-step bench-accuracy bench-settling bench-coupling bench-contraction bench-wall-offset bench-kernel bench-placement bench-wo8-ladder bench-wo8-limit bench-goal uncertainty calibrate fftw-plans clean-venv
+.PHONY: all run test check-long check check-docs sweep-wo sweep-freq report bench bench-stability bench-step bench-accuracy bench-settling bench-coupling bench-contraction bench-wall-offset bench-kernel bench-placement bench-wo8-ladder bench-wo8-limit bench-goal uncertainty calibrate fftw-plans clean-venv
 
 all: run
 
@@ -28,9 +28,17 @@ venv: $(STAMP)
 run: $(STAMP)
 	$(BIN)/sweepib run $(SCENE) $(SET) -o $(OUT)
 
-## the unit and verification suite, one worker per core, each test file on one worker (its fixtures built once)
+## the unit and verification suite, one worker per core, each test file on one worker (its fixtures built once);
+## the long-horizon stability runs are check-long's
 test: $(STAMP)
-	$(BIN)/python -m pytest -q -n 2 --dist loadfile
+	$(BIN)/python -m pytest -q -n 2 --dist loadfile -m "not long"
+
+## the long-horizon stability runs (dt: auto outlasts instabilities that 200-step probes miss; 3 runs of 1-2 min)
+check-long: $(STAMP)
+	$(BIN)/python -m pytest -q -n 2 --dist load -m long
+
+## what CI runs: the suite, the long runs, the studies' pages
+check: test check-long check-docs
 
 ## every page of docs/studies/ rebuilt from the kept cubes (results/bench/, results/reference/) in a clean
 ## copy of the tracked files, compared byte for byte with the committed one (nothing is rerun; about 3 min)

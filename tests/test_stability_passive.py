@@ -1,14 +1,17 @@
 """`dt: auto` against the passive walls' slow instability, which 200-step
 probes miss (docs/studies/stability_long.md): a long run past the time where
-the step the law replaced diverged. Apart from test_stability.py and
-test_stability_waves.py so the suite's workers run the long runs side by side."""
+the step the law replaced diverged. Marked ``long``: `make check-long` runs
+it beside test_stability_waves.py's, `make test` leaves it out."""
 from pathlib import Path
 
+import pytest
 
 from sweepib.core.model import Model
 from sweepib.core.timestep import stable_dt
 from sweepib.run.simulation import Simulation
 from sweepib.scene import load_scene
+
+pytestmark = pytest.mark.long   # (make check-long; make test leaves them out)
 
 SCENES = Path(__file__).resolve().parents[1] / "sweeps" / "scenes"
 

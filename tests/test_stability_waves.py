@@ -10,6 +10,8 @@ from sweepib.core.model import Model
 from sweepib.run.simulation import Simulation
 from sweepib.scene import load_scene
 
+pytestmark = pytest.mark.long   # (make check-long; make test leaves them out)
+
 SCENES = Path(__file__).resolve().parents[1] / "sweeps" / "scenes"
 
 
