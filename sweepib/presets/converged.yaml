@@ -16,6 +16,11 @@
 grid.ly: 3.125e-4
 time.periods: 4
 solver.delta_kernel: three_point
+# The converge: block (sweepib.scene.presets.convergence reads it; not scene keys):
+#   levels:  dotted keys that vary together along the cube's `level` dim, coarsest first
+#   order:   the measured order used where only two levels finished
+#   notes:   per mechanism, what its band does not say (added to u_mean_error_method)
+#   members: key, relative perturbations (the first 0), the mechanisms that get them
 converge:
   source: three-level GCI (ASME V&V 20) and perturbed members; docs/guide/errors.md
   levels:
