@@ -80,6 +80,31 @@ def front_speed_bistable(D, a):
     return math.sqrt(D / 2.0) * (1.0 - 2.0 * a)
 
 
+def _check_cable(n_nodes, length, D, pacemaker, stimulus_duration, stimulus_period, safety, dt_reaction_max,
+                 excitable, ends) -> tuple[float, float]:
+    """:class:`FHNCable`'s arguments checked (ValueError naming the bad one); the excitable window."""
+    if n_nodes < 3:
+        raise ValueError(f"n_nodes must be >= 3, got {n_nodes}")
+    if not (length > 0 and D > 0):
+        raise ValueError("length and D must be positive")
+    if not 0.0 <= pacemaker <= 1.0:
+        raise ValueError(f"pacemaker must be a fraction of the length, got {pacemaker}")
+    if not stimulus_duration >= 0:
+        raise ValueError("stimulus_duration must be >= 0")
+    if not stimulus_period > stimulus_duration:
+        raise ValueError("stimulus_period must exceed stimulus_duration")
+    if not 0.0 < safety <= 1.0:
+        raise ValueError(f"safety must be in (0, 1], got {safety}")
+    if not dt_reaction_max > 0:
+        raise ValueError("dt_reaction_max must be positive")
+    start, end = (float(e) for e in excitable)
+    if not 0.0 <= start < end <= 1.0:
+        raise ValueError(f"excitable must be [start, end] with 0 <= start < end <= 1, got {list(excitable)}")
+    if ends not in END_CONDITIONS:
+        raise ValueError(f"ends must be one of {sorted(END_CONDITIONS)}, got {ends!r}")
+    return start, end
+
+
 class FHNCable:
     """One FitzHugh–Nagumo cable with a periodic pacemaker.
 
@@ -149,25 +174,8 @@ class FHNCable:
                  stimulus_duration=5.0, stimulus_period=480.0,
                  first_stimulus=0.0, threshold=0.5, safety=0.5,
                  dt_reaction_max=0.05, excitable=(0.0, 1.0), ends="no_flux"):
-        if n_nodes < 3:
-            raise ValueError(f"n_nodes must be >= 3, got {n_nodes}")
-        if not (length > 0 and D > 0):
-            raise ValueError("length and D must be positive")
-        if not 0.0 <= pacemaker <= 1.0:
-            raise ValueError(f"pacemaker must be a fraction of the length, got {pacemaker}")
-        if not stimulus_duration >= 0:
-            raise ValueError("stimulus_duration must be >= 0")
-        if not stimulus_period > stimulus_duration:
-            raise ValueError("stimulus_period must exceed stimulus_duration")
-        if not 0.0 < safety <= 1.0:
-            raise ValueError(f"safety must be in (0, 1], got {safety}")
-        if not dt_reaction_max > 0:
-            raise ValueError("dt_reaction_max must be positive")
-        start, end = (float(e) for e in excitable)
-        if not 0.0 <= start < end <= 1.0:
-            raise ValueError(f"excitable must be [start, end] with 0 <= start < end <= 1, got {list(excitable)}")
-        if ends not in END_CONDITIONS:
-            raise ValueError(f"ends must be one of {sorted(END_CONDITIONS)}, got {ends!r}")
+        start, end = _check_cable(n_nodes, length, D, pacemaker, stimulus_duration, stimulus_period, safety,
+                                  dt_reaction_max, excitable, ends)
 
         self.n_nodes = int(n_nodes)
         self.length = float(length)
