@@ -19,7 +19,9 @@ from .base import WallTethers
 class PeristalsisParams:
     width: float = ranged(0.2, 0, 1, "bump width / L", lo_open=True)
     bump: str = field(default="cosine", metadata=dict(
-        choices=BUMPS, doc="cosine: (1 + cos(2 pi x / w)) / 2, C1; cos4: its square, C3 (docs/studies/wo8_ladder.md)"))
+        choices=BUMPS, doc="cosine: (1 + cos(2 pi x / w)) / 2, C1; cos4: its square, C3 (docs/studies/wo8_ladder.md)",
+        study="cos4 is the smoother bump the Wo = 8 ladder tried against the beams' edge force; the SPEC's "
+              "wave is the cosine one (docs/studies/wo8_ladder.md)"))
     wave: str = field(default="coupled", metadata=dict(
         choices=("coupled", "constant"),
         doc="coupled: the wave crosses the section in one period; constant: at its f_ref speed"))
@@ -30,7 +32,9 @@ class PeristalsisParams:
         range=(0, math.inf, True, False), doc="tether stiffness of the moving targets (null: k_target)"))
     conserve_lumen: bool = field(default=False, metadata=dict(
         doc="dilate the rest of the heart section so the targets keep the loop's lumen area "
-            "(the walls of a sealed incompressible loop cannot follow a wave that changes it: docs/studies/coupling.md)"))
+            "(the walls of a sealed incompressible loop cannot follow a wave that changes it: docs/studies/coupling.md)",
+        study="the lumen-keeping wave of the coupling study; the SPEC's wave does not keep the lumen "
+              "(docs/studies/coupling.md)"))
 
 
 def wave_amplitude(tau, duration, rise, fall):

@@ -12,9 +12,11 @@ from ..errors import SceneError
 INF = math.inf
 
 
-def ranged(default, lo=-INF, hi=INF, doc="", *, lo_open=False, hi_open=False):
-    """A float/int field with an allowed range (closed unless ``lo_open`` / ``hi_open``)."""
-    return field(default=default, metadata=dict(range=(lo, hi, lo_open, hi_open), doc=doc))
+def ranged(default, lo=-INF, hi=INF, doc="", *, lo_open=False, hi_open=False, study=""):
+    """A float/int field with an allowed range (closed unless ``lo_open`` / ``hi_open``).
+    ``study``: for a knob measured and not adopted, what the study found and its page
+    (the scene-keys page lists such keys under "Study knobs")."""
+    return field(default=default, metadata=dict(range=(lo, hi, lo_open, hi_open), doc=doc, study=study))
 
 
 def pair(default, lo, hi, doc=""):
@@ -22,9 +24,9 @@ def pair(default, lo, hi, doc=""):
     return field(default=tuple(default), metadata=dict(range=(lo, hi, False, False), length=2, doc=doc))
 
 
-def choice(default, choices, doc=""):
-    """A field restricted to a set of choices."""
-    return field(default=default, metadata=dict(choices=tuple(choices), doc=doc))
+def choice(default, choices, doc="", *, study=""):
+    """A field restricted to a set of choices (``study``: as for :func:`ranged`)."""
+    return field(default=default, metadata=dict(choices=tuple(choices), doc=doc, study=study))
 
 
 def _type_ok(value, annotation) -> tuple[bool, Any]:

@@ -160,7 +160,24 @@ def render() -> str:
             lines += [doc, ""]
         rows = key_rows(mech.Params, mech.effective_ranges({}))
         lines += (_table(rows) if rows else ["No parameters of its own."]) + [""]
+    lines += _study_knobs()
     return "\n".join(lines).rstrip("\n") + "\n"
+
+
+def _study_knobs() -> list[str]:
+    """The keys measured and not adopted (a field's ``study`` metadata), in one table."""
+    from ..mechanisms import MECHANISMS
+
+    classes = [(name, cls) for name, cls in _SECTIONS.items()] + [
+        (f"mechanism ({name})", MECHANISMS[name].Params) for name in sorted(MECHANISMS)
+        if MECHANISMS[name].Params is not None]
+    rows = [(f"`{section.split()[0]}.{f.name}`" + (f" {section.split(' ', 1)[1]}" if " " in section else ""),
+             _default(f), f.metadata["study"])
+            for section, cls in classes for f in fields(cls) if f.metadata.get("study")]
+    out = ["## Study knobs", "",
+           "Keys the studies measured and the defaults do not use: each is listed above in its section "
+           "too, and here with what was found.", "", "| key | default | what the study found |", "|---|---|---|"]
+    return out + [f"| {key} | `{_cell(default)}` | {_cell(found)} |" for key, default, found in rows] + [""]
 
 
 def main() -> int:

@@ -25,7 +25,9 @@ class GridSpec:
     ly: float = ranged(5.0e-4, 0, 1.0, lo_open=True, doc="box height, m")
     shift_y: float = ranged(0.0, 0, 1, hi_open=True,
                         doc="box moved down by this fraction of a cell, so the loop's walls sit that much "
-                            "higher in their cells (docs/studies/placement.md)")
+                            "higher in their cells (docs/studies/placement.md)",
+                        study="moves u_mean by 15-41 % on 128 x 80: a measure of the placement error, not a "
+                              "setting (docs/studies/placement.md, docs/studies/uncertainty.md)")
 
     @property
     def h(self) -> float:
@@ -43,10 +45,14 @@ class FluidSpec:
     rho: float = ranged(1025.0, 0, INF, lo_open=True, doc="density, kg/m^3")
     mu: float | None = ranged(None, 0, INF, lo_open=True, doc="dynamic viscosity, Pa s")
     wo: float | None = ranged(1.0, 0, 100, lo_open=True, doc="Womersley number")
-    advection: bool = field(default=True, metadata=dict(doc="include u.grad u"))
+    advection: bool = field(default=True, metadata=dict(
+        doc="include u.grad u", study="off moves peristalsis at Wo = 8 by less than the grid does: not what keeps "
+                                      "it from converging (docs/studies/wo8_ladder.md)"))
     advection_form: str = choice("skew", ("skew", "upwind3"),
                              doc="u.grad u as the skew-symmetric central difference, or third-order upwind "
-                                 "(a second form to measure the first's grid error against, docs/studies/wo8_ladder.md)")
+                                 "(a second form to measure the first's grid error against, docs/studies/wo8_ladder.md)",
+                             study="upwind3 measured the skew form's grid error on the Wo = 8 ladder "
+                                   "(docs/studies/wo8_ladder.md)")
 
 
 # Scene keys added after results were kept, with the default that leaves a
@@ -70,7 +76,8 @@ class StructureSpec:
     length: float = ranged(2.5e-4, 0, INF, lo_open=True, doc="straight tube length L, m")
     ds_factor: float = ranged(0.5, 0, 1, lo_open=True, doc="boundary spacing ds / h (ds <= h)")
     wall_offset: float = ranged(0.0, 0, 2, doc="walls placed this many cells h outside the nominal tube, "
-                                            "so its hydrodynamic diameter is d (docs/studies/wall_offset.md)")
+                                            "so its hydrodynamic diameter is d (docs/studies/wall_offset.md)",
+                                study="does not pay on the presets' grids (docs/studies/wall_offset.md)")
     k_target: float = ranged(1.0e7, 0, INF, doc="tether stiffness, N/m^3")
     k_spring: float = ranged(5.6e-7, 0, INF, doc="wall stretching stiffness, N/m")
     k_beam: float = ranged(1.0e-17, 0, INF, doc="wall bending stiffness, N m")
@@ -93,7 +100,9 @@ class TimeSpec:
     dt: float | str = field(default="auto", metadata=dict(range=(0, 1, True, False), choices=("auto",),
                                                          doc="time step, s, or 'auto'"))
     dt_safety: float = ranged(0.6, 0, 1, lo_open=True, doc="fraction of the measured stable dt used by 'auto'")
-    scheme: str = choice("midpoint", ("midpoint", "euler"), doc="time stepper")
+    scheme: str = choice("midpoint", ("midpoint", "euler"), doc="time stepper",
+                         study="euler costs half a midpoint step but diverges at 0.3-0.6 of its stable step, so "
+                               "at equal stability it costs more (docs/studies/accuracy.md)")
     early_stop: float | None = ranged(None, 0, 1, lo_open=True,
                                   doc="stop once the change of the per-period mean of u/U still to come "
                                       "(u_drift: geometric series of its last two changes) is below this "
