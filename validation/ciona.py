@@ -66,12 +66,25 @@ def row(path) -> dict:
     return r, series
 
 
+def _kept_rows(skip) -> list:
+    """(name, row, series) of the kept cube's runs whose run files are not here (a clone keeps the cube)."""
+    if not DATA.exists():
+        return []
+    with xr.open_dataset(DATA) as ds:
+        return [(str(n), {k: ds[k].values[i].item() for k in SCALARS},
+                 tuple(ds[v].values[i][np.isfinite(ds["t"].values[i])] for v in ("t", "u_section", "gap")))
+                for i, n in enumerate(ds.run.values) if str(n) not in skip]
+
+
 def gather() -> None:
-    files = sorted(RUNS.glob("ciona-*.nc"), key=lambda p: (float(p.stem.split("-")[2][:-1]), int(p.stem.split("-")[1])))
+    files = list(RUNS.glob("ciona-*.nc"))
     if not files:
         return
-    names = [p.stem for p in files]
-    rows, series = zip(*(row(p) for p in files))
+    found = [(p.stem, *row(p)) for p in files]
+    order = lambda name: (float(name.split("-")[2][:-1]), int(name.split("-")[1]), name)
+    found = sorted(found + _kept_rows({p.stem for p in files}), key=lambda r: order(r[0]))
+    names = [r[0] for r in found]
+    rows, series = [r[1] for r in found], [r[2] for r in found]
     n_t = max(len(s[0]) for s in series)
     pad = lambda a: np.concatenate([a, np.full(n_t - len(a), np.nan)])
     ds = xr.Dataset({k: ("run", [r[k] for r in rows]) for k in SCALARS}, coords={"run": names})
