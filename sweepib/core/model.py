@@ -45,9 +45,9 @@ class Model:
         self.mechanism = mech = get_mechanism(scene.mechanism.name)(scene, st)
         self.forces += mech.forces
         tethered = np.concatenate([f.idx for f in self.forces if f.name == "target"])
-        law = StepLaw(self.grid.h, st.ds, self.coupling.law_weights, tethered,
-                      mech.moves_whole_wall or mech.max_slope > STEEP_SLOPE)
-        self.k_eff = effective_stiffness(self.forces, law)
+        self.step_law = StepLaw(self.grid.h, st.ds, self.coupling.law_weights, tethered,
+                                mech.moves_whole_wall or mech.max_slope > STEEP_SLOPE)
+        self.k_eff = effective_stiffness(self.forces, self.step_law)
         self.dt, self.steps_per_sample = choose_dt(scene, self.k_eff)
         self.t = 0.0
         self.step_count = 0

@@ -11,10 +11,8 @@ implicitly and everything else stayed explicit. Nothing is run.
 """
 from __future__ import annotations
 
-import numpy as np
-
 from sweepib.core.model import Model
-from sweepib.core.timestep import STEEP_SLOPE, StepLaw, stable_dt
+from sweepib.core.timestep import effective_stiffness, stable_dt
 from sweepib.study.planner import expand
 from sweepib.study.sweepfile import load_sweep
 from validation.lib.pages import ROOT
@@ -25,13 +23,8 @@ GRIDS = ((128, 80), (192, 120), (256, 160), (384, 240), (512, 320))
 def without_tethers(scene) -> tuple[float, float]:
     """(dt: auto, the step the law allows without the tethers' term), s."""
     m = Model(scene)
-    tethered = np.concatenate([f.idx for f in m.forces if f.name == "target"])
-    law = StepLaw(m.grid.h, m.structure.ds, m.coupling.law_weights, tethered,
-                  m.mechanism.moves_whole_wall or m.mechanism.max_slope > STEEP_SLOPE)
-    terms = [f.step_bound(law) for f in m.forces]
-    wall = max((k for kind, k in terms if kind == "wall"), default=0.0)
-    muscle = sum(k for kind, k in terms if kind == "muscle")
-    dt = scene.time.dt_safety * stable_dt(scene.fluid.rho, m.grid.h, max(wall, law.weights["tether"] * muscle))
+    no_tethers = [f for f in m.forces if f.step_bound(m.step_law)[0] != "tether"]
+    dt = scene.time.dt_safety * stable_dt(scene.fluid.rho, m.grid.h, effective_stiffness(no_tethers, m.step_law))
     return m.dt, min(dt, 0.05 * m.grid.h / scene.U)
 
 
