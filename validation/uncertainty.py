@@ -23,7 +23,8 @@ import yaml
 
 from sweepib import io
 from sweepib.scene import scene_from_yaml
-from sweepib.analysis.uncertainty import combine, gci, member_halfwidth
+from sweepib.scene.presets import convergence
+from sweepib.study.bands import cell_band
 from sweepib.study.planner import expand
 from sweepib.study.sweepfile import load_sweep
 from validation.lib.pages import BENCH, DOCS, ROOT, fmt, opening, write_page
@@ -90,10 +91,9 @@ def cells(runs: dict) -> list[dict]:
 def band(cell) -> dict:
     """The converged preset's band of a cell (as sweepib.study.bands forms it)."""
     nxs = sorted(cell["levels"])
-    g = gci([cell["h"][n] for n in nxs], [cell["levels"][n] for n in nxs], order=1.0)
-    members = [u for u in cell["members"].values() if math.isfinite(u)]
-    w = member_halfwidth(members) if len(cell["members"]) > 1 else math.nan
-    total = combine(g.error, w) if len(cell["members"]) > 1 else g.error
+    members = list(cell["members"].values()) if len(cell["members"]) > 1 else None
+    g, w, total = cell_band([cell["h"][n] for n in nxs], [cell["levels"][n] for n in nxs], members,
+                            convergence("converged").order)
     return {"u": g.value, "grid": g.error, "members": w, "total": total, "kind": g.kind}
 
 

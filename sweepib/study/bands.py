@@ -8,6 +8,7 @@ docs/guide/errors.md says what a band means and how each is obtained.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import fields
 
 import numpy as np
@@ -95,6 +96,16 @@ def table_bands(cube: xr.Dataset, table: ErrorTable, scenes: dict) -> xr.Dataset
     return _link(cube)
 
 
+def cell_band(h, u_levels, u_members, order: float):
+    """One cell's band: ``(Band of its ladder, the members' half-width, their
+    quadrature sum)``; ``u_members`` None (no members): NaN and the ladder's alone."""
+    band = gci(h, u_levels, order=order)
+    if u_members is None:
+        return band, math.nan, band.error
+    w = member_halfwidth(u_members)
+    return band, w, combine(band.error, w)
+
+
 def converged(cube: xr.Dataset, conv: Convergence, h: list[float], mechanisms: dict) -> xr.Dataset:
     """A cube with ``level`` (and ``member``) dims reduced to the cells' best
     estimate and band.
@@ -133,18 +144,16 @@ def converged(cube: xr.Dataset, conv: Convergence, h: list[float], mechanisms: d
         if not ok[-1]:
             how[index] = f"no band: the finest level is {st[-1]}"
             continue
-        band = gci(h, np.where(ok, u, np.nan), order=conv.order)
+        members = cube.isel(sel).isel(level=0) if has_members else None
+        mine = None
+        if members is not None and (members.status != "excluded").sum() > 1:
+            mine = members.u_mean.where(members.status == "ok").values.astype(float)
+        band, member_err[index], total[index] = cell_band(h, np.where(ok, u, np.nan), mine, conv.order)
         u_best[index], grid_err[index], order[index], extrap[index] = band.value, band.error, band.order, \
             band.extrapolated
         parts = [band.kind]
-        errs = [band.error]
-        members = cube.isel(sel).isel(level=0) if has_members else None
-        if members is not None and (members.status != "excluded").sum() > 1:
-            mine = members.u_mean.where(members.status == "ok").values.astype(float)
-            member_err[index] = member_halfwidth(mine)
-            errs.append(member_err[index])
+        if mine is not None:
             parts.append(f"members: {int(np.isfinite(mine).sum())} on the coarsest level, prediction half-width")
-        total[index] = combine(*errs)
         note = conv.notes.get(mechanisms.get(index, ""))
         how[index] = "; ".join(parts + ([note] if note else []))
     out["u_mean"] = (dims, u_best, dict(cube.u_mean.attrs, long_name="u_mean of the finest level (the estimate "
