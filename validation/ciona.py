@@ -42,7 +42,11 @@ def run(nx: int, periods: float) -> None:
     RUNS.mkdir(parents=True, exist_ok=True)
     sc = sweepib.load_scene(SCENE, **{"grid.nx": nx, "grid.ny": nx, "time.periods": periods,
                                       "outputs.boundary": False})
-    ds = sweepib.simulate(sc, output=run_file(nx, periods))
+    out = run_file(nx, periods)
+    ckpt = out.with_suffix(".ckpt")   # a long run resumes where it stopped
+    ds = sweepib.simulate(sc if not ckpt.exists() else None, output=out, checkpoint=ckpt,
+                          checkpoint_seconds=600.0, resume=ckpt if ckpt.exists() else None)
+    ckpt.unlink(missing_ok=True)
     print(f"ciona {nx}^2 {periods:g} T: {ds.attrs['status']} u_mean {float(ds.u_mean):.4g} "
           f"dt {ds.attrs['dt']:.3g} wall {ds.attrs['wall_time']:.0f} s", file=sys.stderr, flush=True)
 
