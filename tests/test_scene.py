@@ -105,11 +105,10 @@ def test_python_api_load_scene_keywords():
 
 
 def test_kept_results_keep_their_digest():
-    """A key added to the scene later (``structure.wall_offset``,
-    ``solver.delta_kernel``, ``grid.shift_y``) leaves the
-    digest of a scene at its default unchanged, so results kept before it
-    still name their scene. (The reference of 2026-12-17; older references
-    predate other keys, which changed digests before this rule.)"""
+    """A key of digest version 2 (``since=2``: ``structure.wall_offset``,
+    ``solver.delta_kernel``, ``grid.shift_y``, ...) leaves the digest of a
+    scene at its default unchanged, so a reference run kept before the key
+    existed still names its scene; set away from its default, it enters."""
     import xarray as xr
 
     ref = SCENES.parents[1] / "results" / "reference" / "neuromechanical_auto_600_wo1.nc"

@@ -2,11 +2,12 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..errors import SceneError
+from ..scene.fields import choice, ranged
 from . import register
 from ..kernels.mechanisms import BUMPS, bump_slope, max_bump
 from .base import WallTethers, fits_inside
@@ -14,12 +15,11 @@ from .base import WallTethers, fits_inside
 
 @dataclass(frozen=True)
 class ImpedanceParams:
-    center: float = field(default=0.2, metadata=dict(range=(0, 1, True, True), doc="pinch centre / L, from the inflow end (0) to the outflow end (1)"))
-    width: float = field(default=0.1, metadata=dict(range=(0, 1, True, False), doc="pinch width / L"))
-    bump: str = field(default="cosine", metadata=dict(
-        choices=BUMPS, doc="the pinch's profile, as peristalsis' bump"))
-    k_drive: float | None = field(default=None, metadata=dict(
-        range=(0, math.inf, True, False), doc="tether stiffness of the pinch (null: k_target)"))
+    center: float = ranged(0.2, 0, 1, "pinch centre / L, from the inflow end (0) to the outflow end (1)",
+                           lo_open=True, hi_open=True)
+    width: float = ranged(0.1, 0, 1, "pinch width / L", lo_open=True)
+    bump: str = choice("cosine", BUMPS, "the pinch's profile, as peristalsis' bump", since=2)
+    k_drive: float | None = ranged(None, 0, math.inf, "tether stiffness of the pinch (null: k_target)", lo_open=True)
 
 
 @register

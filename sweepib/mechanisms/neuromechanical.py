@@ -18,7 +18,7 @@ finds the value for each scene (its Wo too) by short runs: :mod:`sweepib.run.cal
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -53,18 +53,17 @@ def k_muscle_auto(h: float) -> float:
 
 @dataclass(frozen=True)
 class NeuromechanicalParams:
-    conduction: str = field(default="coupled", metadata=dict(
-        choices=("coupled", "constant"),
-        doc="coupled: FHN clock scales with the period; constant: fixed at its f_ref value"))
+    conduction: str = choice("coupled", ("coupled", "constant"),
+                             "coupled: FHN clock scales with the period; constant: fixed at its f_ref value")
     f_ref: float = ranged(1.0, 0, 1000, "frequency (Hz) whose period fixes the constant-mode clock", lo_open=True)
     pacemaker: float = ranged(0.2, 0, 1, "pacemaker centre / L, from the inflow end (0) to the outflow end (1)", hi_open=True, lo_open=True)
     patch_width: float = ranged(0.025, 0, 0.5, "pacemaker patch width / L", lo_open=True)
-    k_muscle: float | str = field(default="auto", metadata=dict(
-        range=(0, math.inf, False, False), choices=("auto", "calibrate"),
+    k_muscle: float | str = ranged(
+        "auto", 0, math.inf, choices=("auto", "calibrate"),
         doc="muscle stiffness k_m, N/m^3; 'auto': the law fitted for contraction 0.80 at Wo = 1 on each grid "
             "(k_muscle_auto; docs/studies/contraction.md); 'calibrate': found for this scene by one-beat runs "
             "so its first beat contracts structure.contraction +- 0.02, cached "
-            "(sweepib.run.calibration; docs/studies/calibrate_wo.md)"))
+            "(sweepib.run.calibration; docs/studies/calibrate_wo.md)")
     D: float = ranged(100.0, 0, 1e4, "FHN diffusivity (FHN length^2 / FHN time)", lo_open=True)
     a: float = ranged(0.1, 0, 0.5, "FHN threshold", hi_open=True, lo_open=True)
     eps: float = ranged(0.005, 0, 1, "FHN recovery rate (see sweepib.mechanisms.fhn for why not 0.1)", lo_open=True)
@@ -75,10 +74,10 @@ class NeuromechanicalParams:
     stimulus: float = ranged(0.5, 0, 100, "pacemaker current I", lo_open=True)
     stimulus_duration: float = ranged(5.0, 0, 1e6, "stimulus window, FHN time units", lo_open=True)
     excitable: tuple = pair((0.0, 1.0), 0, 1, "excitable part of the cable [start, end] / L; outside it v = w = 0 "
-                                               "(no muscle force), and the front stops at its edges")
+                                               "(no muscle force), and the front stops at its edges", since=2)
     cable_ends: str = choice("no_flux", ("no_flux", "rest"),
                              "the cable's ends (the excitable window's edges): no_flux, zero gradient; "
-                             "rest, v = w = 0 there")
+                             "rest, v = w = 0 there", since=2)
 
 
 @register

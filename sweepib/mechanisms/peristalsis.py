@@ -2,39 +2,37 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..errors import SceneError
-from ..scene.fields import ranged
+from ..scene.fields import choice, flag, ranged
 from . import register
 from ..kernels.mechanisms import BUMPS, bump_slope, conserve_area, max_bump
 from .base import WallTethers
 
 
-
-
 @dataclass(frozen=True)
 class PeristalsisParams:
     width: float = ranged(0.2, 0, 1, "bump width / L", lo_open=True)
-    bump: str = field(default="cosine", metadata=dict(
-        choices=BUMPS, doc="cosine: (1 + cos(2 pi x / w)) / 2, C1; cos4: its square, C3 (docs/studies/wo8_ladder.md)",
-        study="cos4 is the smoother bump the Wo = 8 ladder tried against the beams' edge force; the SPEC's "
-              "wave is the cosine one (docs/studies/wo8_ladder.md)"))
-    wave: str = field(default="coupled", metadata=dict(
-        choices=("coupled", "constant"),
-        doc="coupled: the wave crosses the section in one period; constant: at its f_ref speed"))
+    bump: str = choice("cosine", BUMPS, "cosine: (1 + cos(2 pi x / w)) / 2, C1; cos4: its square, C3 "
+                                        "(docs/studies/wo8_ladder.md)",
+                       study="cos4 is the smoother bump the Wo = 8 ladder tried against the beams' edge force; "
+                             "the SPEC's wave is the cosine one (docs/studies/wo8_ladder.md)", since=2)
+    wave: str = choice("coupled", ("coupled", "constant"),
+                       "coupled: the wave crosses the section in one period; constant: at its f_ref speed")
     f_ref: float = ranged(1.0, 0, 1000, "frequency (Hz) whose period sets the constant-mode wave", lo_open=True)
     rise: float = ranged(0.1, 0, 0.5, "fraction of the wave duration spent contracting", lo_open=True)
     fall: float = ranged(0.1, 0, 0.5, "fraction of the wave duration spent relaxing", lo_open=True)
-    k_drive: float | None = field(default=None, metadata=dict(
-        range=(0, math.inf, True, False), doc="tether stiffness of the moving targets (null: k_target)"))
-    conserve_lumen: bool = field(default=False, metadata=dict(
-        doc="dilate the rest of the heart section so the targets keep the loop's lumen area "
-            "(the walls of a sealed incompressible loop cannot follow a wave that changes it: docs/studies/coupling.md)",
+    k_drive: float | None = ranged(None, 0, math.inf, "tether stiffness of the moving targets (null: k_target)",
+                                   lo_open=True)
+    conserve_lumen: bool = flag(
+        False, "dilate the rest of the heart section so the targets keep the loop's lumen area "
+               "(the walls of a sealed incompressible loop cannot follow a wave that changes it: "
+               "docs/studies/coupling.md)",
         study="the lumen-keeping wave of the coupling study; the SPEC's wave does not keep the lumen "
-              "(docs/studies/coupling.md)"))
+              "(docs/studies/coupling.md)")
 
 
 def wave_amplitude(tau, duration, rise, fall):

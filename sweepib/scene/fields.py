@@ -12,21 +12,32 @@ from ..errors import SceneError
 INF = math.inf
 
 
-def ranged(default, lo=-INF, hi=INF, doc="", *, lo_open=False, hi_open=False, study=""):
-    """A float/int field with an allowed range (closed unless ``lo_open`` / ``hi_open``).
+def ranged(default, lo=-INF, hi=INF, doc="", *, lo_open=False, hi_open=False, choices=None, study="", since=1):
+    """A float/int field with an allowed range (closed unless ``lo_open`` / ``hi_open``),
+    or one of ``choices`` (words such as "auto") if given.
     ``study``: for a knob measured and not adopted, what the study found and its page
-    (the scene-keys page lists such keys under "Study knobs")."""
-    return field(default=default, metadata=dict(range=(lo, hi, lo_open, hi_open), doc=doc, study=study))
+    (the scene-keys page lists such keys under "Study knobs"). ``since``: the digest
+    version that added the key (:data:`sweepib.scene.schema.DIGEST_VERSION`)."""
+    meta = dict(range=(lo, hi, lo_open, hi_open), doc=doc, study=study, since=since)
+    if choices is not None:
+        meta["choices"] = tuple(choices)
+    return field(default=default, metadata=meta)
 
 
-def pair(default, lo, hi, doc=""):
+def pair(default, lo, hi, doc="", *, since=1):
     """A list of two numbers ``[start, end]`` in ``[lo, hi]`` with start < end."""
-    return field(default=tuple(default), metadata=dict(range=(lo, hi, False, False), length=2, doc=doc))
+    return field(default=tuple(default), metadata=dict(range=(lo, hi, False, False), length=2, doc=doc,
+                                                       since=since))
 
 
-def choice(default, choices, doc="", *, study=""):
-    """A field restricted to a set of choices (``study``: as for :func:`ranged`)."""
-    return field(default=default, metadata=dict(choices=tuple(choices), doc=doc, study=study))
+def choice(default, choices, doc="", *, study="", since=1):
+    """A field restricted to a set of choices (``study``, ``since``: as for :func:`ranged`)."""
+    return field(default=default, metadata=dict(choices=tuple(choices), doc=doc, study=study, since=since))
+
+
+def flag(default, doc="", *, study="", since=1):
+    """A bool field (``None`` too if the annotation allows it; ``study``, ``since``: as for :func:`ranged`)."""
+    return field(default=default, metadata=dict(doc=doc, study=study, since=since))
 
 
 def _type_ok(value, annotation) -> tuple[bool, Any]:

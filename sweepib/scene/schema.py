@@ -12,7 +12,12 @@ from typing import Any
 
 import yaml
 
-from .fields import INF, choice, ranged
+from .fields import INF, choice, flag, ranged
+
+# The digest's version. Version 1: the keys of the first kept results, always
+# hashed. Version 2: every key added since (its field says ``since=2``), hashed
+# only when set away from its default; a new key takes ``since=DIGEST_VERSION``.
+DIGEST_VERSION = 2
 
 
 @dataclass(frozen=True)
@@ -27,7 +32,7 @@ class GridSpec:
                         doc="box moved down by this fraction of a cell, so the loop's walls sit that much "
                             "higher in their cells (docs/studies/placement.md)",
                         study="moves u_mean by 15-41 % on 128 x 80: a measure of the placement error, not a "
-                              "setting (docs/studies/placement.md, docs/studies/uncertainty.md)")
+                              "setting (docs/studies/placement.md, docs/studies/uncertainty.md)", since=2)
 
     @property
     def h(self) -> float:
@@ -45,21 +50,14 @@ class FluidSpec:
     rho: float = ranged(1025.0, 0, INF, lo_open=True, doc="density, kg/m^3")
     mu: float | None = ranged(None, 0, INF, lo_open=True, doc="dynamic viscosity, Pa s")
     wo: float | None = ranged(1.0, 0, 100, lo_open=True, doc="Womersley number")
-    advection: bool = field(default=True, metadata=dict(
-        doc="include u.grad u", study="off moves peristalsis at Wo = 8 by less than the grid does: not what keeps "
-                                      "it from converging (docs/studies/wo8_ladder.md)"))
+    advection: bool = flag(True, "include u.grad u",
+                           study="off moves peristalsis at Wo = 8 by less than the grid does: not what keeps "
+                                 "it from converging (docs/studies/wo8_ladder.md)")
     advection_form: str = choice("skew", ("skew", "upwind3"),
                              doc="u.grad u as the skew-symmetric central difference, or third-order upwind "
                                  "(a second form to measure the first's grid error against, docs/studies/wo8_ladder.md)",
                              study="upwind3 measured the skew form's grid error on the Wo = 8 ladder "
-                                   "(docs/studies/wo8_ladder.md)")
-
-
-# Scene keys added after results were kept, with the default that leaves a
-# scene's digest as it was before the key existed.
-_LATER_KEYS = {("structure", "wall_offset"): 0.0, ("solver", "delta_kernel"): "cosine",
-               ("grid", "shift_y"): 0.0, ("fluid", "advection_form"): "skew", ("mechanism", "bump"): "cosine",
-               ("mechanism", "excitable"): [0.0, 1.0], ("mechanism", "cable_ends"): "no_flux"}
+                                   "(docs/studies/wo8_ladder.md)", since=2)
 
 
 @dataclass(frozen=True)
@@ -77,28 +75,26 @@ class StructureSpec:
     ds_factor: float = ranged(0.5, 0, 1, lo_open=True, doc="boundary spacing ds / h (ds <= h)")
     wall_offset: float = ranged(0.0, 0, 2, doc="walls placed this many cells h outside the nominal tube, "
                                             "so its hydrodynamic diameter is d (docs/studies/wall_offset.md)",
-                                study="does not pay on the presets' grids (docs/studies/wall_offset.md)")
+                                study="does not pay on the presets' grids (docs/studies/wall_offset.md)", since=2)
     k_target: float = ranged(1.0e7, 0, INF, doc="tether stiffness, N/m^3")
     k_spring: float = ranged(5.6e-7, 0, INF, doc="wall stretching stiffness, N/m")
     k_beam: float = ranged(1.0e-17, 0, INF, doc="wall bending stiffness, N m")
     prestrain: float = ranged(0.0, 0, 0.5, hi_open=True,
                           doc="wall springs rest at (1 - prestrain) x their initial length (pre-tension)")
     contraction: float = ranged(0.8, 0, 0.95, lo_open=True, doc="peak contraction fraction c")
-    pericardium: bool | None = field(default=None, metadata=dict(
-        doc="tethered sac around the heart section; null = the mechanism's default"))
+    pericardium: bool | None = flag(None, "tethered sac around the heart section; null = the mechanism's default")
     pericardium_gap: float = ranged(0.7, 0, 5, lo_open=True, doc="pericardium gap / d")
     k_pericardium: float | None = ranged(None, 0, INF, doc="pericardium tether stiffness (null = k_target)")
     elastic_margin: int = ranged(4, 2, 1000, doc="points into the rigid tube that keep springs/beams")
-    elastic_everywhere: bool = field(default=False, metadata=dict(
-        doc="springs/beams round the whole of both walls, not only the heart (measures that skip)"))
+    elastic_everywhere: bool = flag(False, "springs/beams round the whole of both walls, not only the heart "
+                                           "(measures that skip)")
 
 
 @dataclass(frozen=True)
 class TimeSpec:
     frequency: float = ranged(1.0, 0, 1000, lo_open=True, doc="beat frequency f, Hz")
     periods: float = ranged(8.0, 0, 1000, lo_open=True, doc="simulated periods (may be fractional)")
-    dt: float | str = field(default="auto", metadata=dict(range=(0, 1, True, False), choices=("auto",),
-                                                         doc="time step, s, or 'auto'"))
+    dt: float | str = ranged("auto", 0, 1, lo_open=True, choices=("auto",), doc="time step, s, or 'auto'")
     dt_safety: float = ranged(0.6, 0, 1, lo_open=True, doc="fraction of the measured stable dt used by 'auto'")
     scheme: str = choice("midpoint", ("midpoint", "euler"), doc="time stepper",
                          study="euler costs half a midpoint step but diverges at 0.3-0.6 of its stable step, so "
@@ -116,7 +112,7 @@ class OutputSpec:
     section: str = choice("top", ("top", "left", "right"),
                       doc="rigid cross-section where u/U is measured: top tube middle, or a bend")
     section_points: int = ranged(16, 2, 1000, doc="sample points across the section")
-    boundary: bool = field(default=True, metadata=dict(doc="write boundary positions"))
+    boundary: bool = flag(True, "write boundary positions")
     fields: tuple = field(default=(), metadata=dict(
         choices=("vorticity", "pressure", "tracers"), doc="optional fields"))
     snapshots_per_period: int = ranged(4, 1, 1000, doc="cadence of optional fields")
@@ -155,7 +151,7 @@ class SolverSpec:
     delta_kernel: str = choice("cosine", ("cosine", "three_point"),
                            doc="the delta coupling's kernel: the model's 4-point cosine one (docs/guide/model.md) "
                                "or Roma et al.'s 3-point one (docs/studies/kernel.md); the divergence-free coupling "
-                               "always uses Peskin's 4-point kernel")
+                               "always uses Peskin's 4-point kernel", since=2)
 
 
 @dataclass(frozen=True)
@@ -224,15 +220,26 @@ class Scene:
         return yaml.safe_dump(self.to_dict(), sort_keys=False)
 
     def digest(self) -> str:
-        """Stable hash of the fully resolved scene (identifies results). Keys
-        added after results were first kept leave it unchanged at their
-        defaults (``_LATER_KEYS``), so those results keep their identity."""
+        """Stable hash of the fully resolved scene (identifies results), at
+        digest version :data:`DIGEST_VERSION`: the keys of version 1 always
+        enter it, a key added later (its field's ``since``) only when set away
+        from its default, so the results kept before it keep their identity."""
         d = self.to_dict()
-        for (section, key), default in _LATER_KEYS.items():
-            if d[section].get(key) == default:
-                del d[section][key]
+        for section, spec in self._specs():
+            for f in fields(spec):
+                default = list(f.default) if isinstance(f.default, tuple) else f.default
+                if f.metadata.get("since", 1) > 1 and d[section].get(f.name) == default:
+                    del d[section][f.name]
         blob = json.dumps(d, sort_keys=True, default=repr)
         return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+    def _specs(self):
+        """(section name, its dataclass) for every section; the mechanism's is its parameters."""
+        for f in fields(self):
+            sub = getattr(self, f.name)
+            spec = sub.params if f.name == "mechanism" else sub
+            if spec is not None:
+                yield f.name, spec
 
     def replace(self, **overrides) -> "Scene":
         """A new scene with dotted-key overrides (``replace(**{"fluid.wo": 2})``)."""
