@@ -60,7 +60,7 @@ def child(n: int) -> dict:
     def model(threads, parallel=False):
         m = warm_model("peristalsis", n, threads, over={"solver.fft_planner": "shipped"})
         if parallel:
-            m.fluid._solve, m.fluid._stage_rhs = solve_parallel, rhs_parallel
+            m.fluid.forcing_mode.kernel, m.fluid._stage_rhs = solve_parallel, rhs_parallel
         return m
 
     m = model(2)

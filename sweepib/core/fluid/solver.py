@@ -24,6 +24,7 @@ import pyfftw
 from ...kernels import fluid as kf
 from ..grid import Grid
 from . import plans
+from .forcing import MODES
 
 log = logging.getLogger(__name__)
 
@@ -52,14 +53,12 @@ class FluidSolver:
         ``FFTW_MEASURE`` ...). Shipped and estimated plans do not depend on
         timing, so a run gives the same bits in every process.
     coupling : str
-        ``delta``: forcing callbacks add the body force into the stage's
-        rhs. ``divergence_free``: each stage also keeps the stream function
-        ``psi`` and mean ``u_mean`` of the velocity it made (one more
-        inverse transform), and forcing callbacks are called as
-        ``forcing(g, fbar)``: they add the stream-function spreading of the
-        boundary force into the scalar g (ny, nx), zeroed beforehand, and
-        set the mean force density fbar (2,); the solver turns g into a
-        discretely divergence-free force (one more forward transform).
+        The forcing mode (:mod:`.forcing`): ``delta``, forcing callbacks add
+        the body force into the stage's rhs; ``divergence_free``, they are
+        called as ``forcing(g, fbar)`` and fill the stream-function spreading
+        g (ny, nx) and the mean force density fbar (2,), which the solve turns
+        into a discretely divergence-free force, and each stage also keeps
+        the stream function ``psi`` and mean ``u_mean`` of its velocity.
 
     Attributes
     ----------
@@ -95,19 +94,13 @@ class FluidSolver:
         self._rhs = pyfftw.zeros_aligned(real, dtype="float64")
         self._rhs_hat = pyfftw.zeros_aligned(cplx, dtype="complex128")
         self._rhs_hat_r = self._rhs_hat.view(np.float64)  # real view for the solve kernel
-        self.psi = self.u_mean = None
-        if coupling == "divergence_free":
-            self.psi = pyfftw.zeros_aligned((ny, nx), dtype="float64")
-            self.u_mean = np.zeros(2)
-            self._fbar = np.zeros(2)
-            self._g = pyfftw.zeros_aligned((ny, nx), dtype="float64")
-            self._g_hat = pyfftw.zeros_aligned((ny, nk), dtype="complex128")
-            self._psi_hat = pyfftw.zeros_aligned((ny, nk), dtype="complex128")
-        elif coupling != "delta":
-            raise ValueError(f"coupling {coupling!r}: 'delta' or 'divergence_free'")
+        if coupling not in MODES:
+            raise ValueError(f"coupling {coupling!r}: one of {sorted(MODES)}")
+        self.forcing_mode = MODES[coupling](grid)
+        self.psi, self.u_mean = self.forcing_mode.psi, self.forcing_mode.u_mean
         self.plans = plans.build(planner, threads, self._plan, grid.shape)
         self._scale = 1.0 / (nx * ny)
-        self._solve, self._stage_rhs, self._potential = kf.spectral_solve, kf.stage_rhs, kf.potential_solve
+        self._stage_rhs = kf.stage_rhs
         if advection_form not in ("skew", "upwind3"):
             raise ValueError(f"advection_form {advection_form!r}: 'skew' or 'upwind3'")
         if advection and advection_form == "upwind3":
@@ -121,9 +114,7 @@ class FluidSolver:
         self._fwd = pyfftw.FFTW(self._rhs, self._rhs_hat, axes=(1, 2), direction="FFTW_FORWARD", **kw)
         self._inv = pyfftw.FFTW(self._rhs_hat, self.u, axes=(1, 2), direction="FFTW_BACKWARD", **kw)
         self._inv_half = pyfftw.FFTW(self._rhs_hat, self.u_half, axes=(1, 2), direction="FFTW_BACKWARD", **kw)
-        if self.psi is not None:
-            self._g_fwd = pyfftw.FFTW(self._g, self._g_hat, axes=(0, 1), direction="FFTW_FORWARD", **kw)
-            self._psi_inv = pyfftw.FFTW(self._psi_hat, self.psi, axes=(0, 1), direction="FFTW_BACKWARD", **kw)
+        self.forcing_mode.plan(**kw)
 
     def solve_factors(self, gamma: float, delta: float) -> tuple:
         """The solve kernel's tables for one (gamma, delta): made on a stage's
@@ -134,29 +125,17 @@ class FluidSolver:
         if tables is None:
             if len(self._factors) >= 6:
                 del self._factors[next(iter(self._factors))]
-            h = None if self.psi is None else self.grid.h
             tables = self._factors[key] = kf.solve_factors(self.gx, self.gy, self.lamx, self.lamy,
-                                                           gamma, delta, self._scale, h)
+                                                           gamma, delta, self._scale, self.forcing_mode.h)
         return tables
 
-    def _solve_stage(self, gamma, delta, out_plan, potential_force=False):
+    def _solve_stage(self, gamma, delta, out_plan, with_g=False):
         """Transform the stage's rhs, solve (gamma - delta L_h) w = rhs and
         project in Fourier space (in place in the transform's output), then
-        transform back with ``out_plan``. With the divergence-free coupling
-        the solve also adds the force of g (if ``potential_force``) and
-        makes the new velocity's stream function."""
+        transform back with ``out_plan``. The forcing mode's solve adds what
+        it needs (:mod:`.forcing`: g's force if ``with_g``, psi)."""
         self._forward()
-        tables = self.solve_factors(gamma, delta)
-        if self.psi is None:
-            self._solve(self._rhs_hat_r, self.gx, self.gy, *tables)
-        else:
-            if potential_force:
-                self._g_fwd.execute()
-                self.fft_count[0] += 1
-            self._potential(self._rhs_hat_r, self._g_hat.view(np.float64), self._psi_hat.view(np.float64),
-                            self.gx, self.gy, *tables, self._scale, self._fbar, potential_force, self.u_mean)
-            self._psi_inv.execute()
-            self.fft_count[1] += 1
+        self.forcing_mode.solve(self, self.solve_factors(gamma, delta), with_g)
         self._inverse(out_plan)
 
     # ---- state ---------------------------------------------------------------
@@ -167,12 +146,10 @@ class FluidSolver:
 
     def potential_state(self) -> dict:
         """What a checkpoint must keep besides u to continue bit for bit."""
-        return {} if self.psi is None else {"psi": self.psi.copy(), "u_mean": self.u_mean.copy()}
+        return self.forcing_mode.state()
 
     def set_potential_state(self, state: dict) -> None:
-        if self.psi is not None:
-            self.psi[...] = state["psi"]
-            self.u_mean[...] = state["u_mean"]
+        self.forcing_mode.set_state(state)
 
     # ---- transforms ----------------------------------------------------------
     def _forward(self):
@@ -185,18 +162,16 @@ class FluidSolver:
 
     # ---- stages ----------------------------------------------------------------
     def _rhs_of(self, ua, forcing, u=None, alpha=0.0, beta=0.0, delta_force=False) -> bool:
-        """self._rhs <- alpha u + beta L_h u + f - rho N(ua). With the
-        divergence-free coupling (unless ``delta_force``) a forcing callback
-        fills g and fbar instead; returns whether it did."""
+        """self._rhs <- alpha u + beta L_h u + f - rho N(ua), the force added
+        by the forcing mode (unless ``delta_force``: a delta-kernel callback
+        into the rhs); returns whether the mode filled its g instead."""
         self._stage_rhs(ua, ua if u is None else u, self.rho, self.grid.h, self.advection, alpha, beta, self._rhs)
         if forcing is None:
             self._rhs += self.f
-        elif self.psi is None or delta_force:
+        elif delta_force:
             forcing(self._rhs)
         else:
-            self._g.fill(0.0)
-            forcing(self._g, self._fbar)
-            return True
+            return self.forcing_mode.add(forcing, self._rhs)
         return False
 
     def half_step(self, dt: float, forcing=None) -> None:
