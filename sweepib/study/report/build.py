@@ -17,7 +17,8 @@ import logging
 from pathlib import Path
 
 from .inputs import gather_study
-from .page import Page, render_html, render_markdown, write_text
+from ...files import atomic_write_text
+from .page import Page, render_html, render_markdown
 from .sections import SECTIONS, compute_time
 
 log = logging.getLogger(__name__)
@@ -73,8 +74,8 @@ def build_report(wo="sweeps/wo.yaml", freq="sweeps/freq.yaml", *, preset: str | 
     for section in SECTIONS:
         section(page, study)
     html_path, md_path = out / "index.html", out / "report.md"
-    write_text(html_path, render_html(page, f"sweepib report (preset {study.preset_stem})", embed=embed))
-    write_text(md_path, render_markdown(page))
+    atomic_write_text(html_path, render_html(page, f"sweepib report (preset {study.preset_stem})", embed=embed))
+    atomic_write_text(md_path, render_markdown(page))
     figures = [b[1] for b in page.blocks if b[0] == "figure"]
     compute = compute_time(study)
     log.info("report: %s, %s (%d figures, %.0f s of compute)", html_path, md_path, len(figures), compute)

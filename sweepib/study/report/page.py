@@ -9,7 +9,7 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
-__all__ = ["Page", "render_html", "render_markdown", "write_text"]
+__all__ = ["Page", "render_html", "render_markdown"]
 
 
 @dataclass
@@ -110,9 +110,3 @@ def render_markdown(page: Page) -> str:
             out += [f"![{caption}]({png.name})", "", f"*{caption}*", ""]
     return "\n".join(out).rstrip() + "\n"
 
-
-def write_text(path: Path, text: str) -> None:
-    """Write ``text`` through a temporary file, then rename (a reader never sees half a page)."""
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text)
-    tmp.replace(path)
