@@ -122,6 +122,10 @@ def _cmd_dry_run(args) -> int:
     cube = Layout(Path(args.results), sweep.name).cube
     print(f"{sweep.name}: {len(jobs)} jobs (preset {sweep.preset or 'none'}), {len(jobs) - len(runs)} finished, "
           f"{len(runs)} to run -> {cube} (dry run: nothing runs)")
+    conv = sweep.convergence
+    if conv is not None and conv.members_first:
+        print(f"  members are added in rounds (up to {len(conv.members)} a cell while their band exceeds "
+              f"{conv.members_tolerance:g} x max(|u_mean|, 0.1)): these are the ones called for so far")
     width = max((len(st.job.label()) for st in states), default=0)
     for st in states:
         what = st.status if st in runs and st.status else ("to run" if st in runs else st.status)

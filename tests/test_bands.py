@@ -106,6 +106,33 @@ def test_a_converge_preset_gathers_the_finest_value_its_levels_and_the_band(tmp_
     assert cube.u_mean.attrs["ancillary_variables"].startswith("u_mean_error")
 
 
+def _adaptive(tolerance):
+    return {"converge": {"levels": {"grid.nx": [64, 72], "grid.ny": [40, 45]}, "order": 1.0,
+                         "members": {"key": "fluid.rho", "relative": [0.0, 1e-10, 2e-10, 3e-10, 4e-10],
+                                     "mechanisms": ["impedance"], "first": 3, "add": 1, "tolerance": tolerance}}}
+
+
+def test_adaptive_members_are_added_in_rounds_until_their_band_is_within_tolerance(tmp_path):
+    """A tolerance no scatter meets runs every member, one round at a time
+    after the first three; a loose one stops at the first three and the
+    cube's member dim keeps the others as not run."""
+    tight = _sweep(_preset(tmp_path, _adaptive(1e-30), "tight.yaml"), ("impedance",), (1,))
+    assert len(expand(tight)) == 2 + 2   # without results: the levels and the first three members
+    results = tmp_path / "r"
+    cube = io.read(run_sweep(tight, results=results, n_jobs=2, progress=False).cube)
+    members = cube.u_mean_member.sel(mechanism="impedance", wo=1).values
+    assert np.isfinite(members).all() and member_halfwidth(members[:4]) > 0
+    assert int(cube.members_used.sel(mechanism="impedance", wo=1)) == 5
+    assert len(list((results / "bands" / "jobs").glob("*.nc"))) == 2 + 4
+    assert len(expand(tight, results=results)) == 2 + 4
+
+    loose = _sweep(_preset(tmp_path, _adaptive(0.5), "loose.yaml"), ("impedance",), (1,))
+    cube = io.read(run_sweep(loose, results=tmp_path / "l", n_jobs=2, progress=False).cube)
+    cell = cube.sel(mechanism="impedance", wo=1)
+    assert int(cell.members_used) == 3 and np.isnan(cell.u_mean_member.values[3:]).all()
+    assert float(cell.u_mean_error_members) == pytest.approx(member_halfwidth(cell.u_mean_member.values[:3]))
+
+
 @pytest.mark.parametrize("bad, message", [
     ({"levels": {"grid.nx": [32]}, "order": 1}, r"converge.levels.grid.nx: expected a list of at least 2"),
     ({"levels": {"grid.nx": [32, 48], "grid.ny": [32, 40, 48]}, "order": 1}, r"different lengths"),
@@ -115,6 +142,10 @@ def test_a_converge_preset_gathers_the_finest_value_its_levels_and_the_band(tmp_
     ({"levels": {"grid.nx": [32, 48]}, "order": 1, "members": {"key": "fluid.rho", "relative": [0, 1e-10, 2e-10],
                                                                "mechanisms": ["pump"]}}, r"members.mechanisms"),
     ({"level": {}}, r"converge.level: unknown key"),
+    (_adaptive(0.05)["converge"] | {"members": {**_adaptive(0.05)["converge"]["members"], "first": 2}},
+     r"converge.members.first: 2 is out of range; allowed an integer in \[3, 5\]"),
+    (_adaptive(0.05)["converge"] | {"members": {**_adaptive(0.05)["converge"]["members"], "tolerance": 0}},
+     r"converge.members.tolerance: 0.0 is out of range; allowed \(0, 1\)"),
 ])
 def test_a_bad_converge_block_names_its_key(tmp_path, bad, message):
     with pytest.raises(SceneError, match=message):

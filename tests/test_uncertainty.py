@@ -6,7 +6,8 @@ import math
 import numpy as np
 import pytest
 
-from sweepib.analysis.uncertainty import SAFETY_THREE, combine, gci, mean_ci, member_halfwidth, t975
+from sweepib.analysis.uncertainty import (SAFETY_THREE, combine, gci, mean_ci, member_halfwidth, members_needed,
+                                          t975)
 
 
 @pytest.mark.parametrize("p", [1.0, 1.5, 2.0])
@@ -90,3 +91,26 @@ def test_member_prediction_band_covers_a_new_member():
 def test_combine_is_quadrature():
     assert combine(3.0, 4.0) == 5.0
     assert math.isnan(combine(1.0, math.nan))
+
+
+def test_members_are_added_until_their_band_is_within_tolerance():
+    """members_needed adds ``add`` members at a time and stops at the first
+    count whose prediction half-width (relative to max(|mean|, 0.1)) is
+    within tolerance: found by scanning the counts 3, 5, 7, 9 of a fixed
+    normal sample; a loose tolerance stops at the first 3, a tight one runs all 9."""
+    rng = np.random.default_rng(3)
+    x = list(1.0 + 0.02 * rng.standard_normal(9))
+    rel = {n: member_halfwidth(x[:n]) / max(abs(np.mean(x[:n])), 0.1) for n in (3, 5, 7, 9)}
+    kw = dict(first=3, add=2, most=9)
+    tol = min(rel[5], rel[7], rel[9])
+    expected = next(n for n in (3, 5, 7, 9) if rel[n] <= tol)
+    assert rel[3] > tol   # (the sample calls for more than the first three)
+    assert members_needed(x, tolerance=tol, **kw) == expected
+    assert members_needed(x, tolerance=1.01 * rel[3], **kw) == 3
+    assert members_needed(x, tolerance=1e-6, **kw) == 9
+    # a member not run yet holds the count where it is; a failed one (NaN) counts as finished
+    assert members_needed(x[:3] + [None], tolerance=1e-6, **kw) == 5
+    assert members_needed(x[:5] + [None], tolerance=1e-6, **kw) == 7   # (its 6th and 7th are called for)
+    assert members_needed([1.0, math.nan, 1.5], tolerance=1e-6, first=3, add=1, most=4) == 4
+    # the band is relative to max(|mean|, 0.1): members near 0 are held to 0.1 x tolerance, not 0
+    assert members_needed([0.001, -0.001, 0.0005], tolerance=0.5, first=3, add=1, most=5) == 3

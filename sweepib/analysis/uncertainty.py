@@ -169,3 +169,23 @@ def member_halfwidth(x) -> float:
 def combine(*errors) -> float:
     """Independent 95 % half-widths combined in quadrature (NaN if any is NaN)."""
     return float(math.sqrt(sum(e * e for e in errors)))
+
+
+def members_needed(values, *, first: int, add: int, tolerance: float, most: int) -> int:
+    """How many members a cell runs when members are added until their band
+    is within ``tolerance``: ``first`` to begin with, then ``add`` more at a
+    time while every member so far has finished (``values[i]`` its u_mean,
+    NaN if it failed; None if it has not run) and :func:`member_halfwidth` of
+    the finished ones exceeds ``tolerance`` x max(|their mean|, 0.1) (u/U),
+    never more than ``most``."""
+    n = min(first, most)
+    while n < most:
+        done = list(values[:n]) + [None] * (n - len(values))
+        if any(v is None for v in done):
+            return n
+        x = np.asarray(done, float)
+        x = x[np.isfinite(x)]
+        if len(x) >= 2 and member_halfwidth(x) <= tolerance * max(abs(float(x.mean())), 0.1):
+            return n
+        n = min(n + add, most)
+    return n

@@ -197,6 +197,12 @@ class Convergence:
     member_mechanisms : tuple of str
         The mechanisms whose cells get members (the others run eps = 0 only).
         Members run on the coarsest level only.
+    members_first, members_add : int, and members_tolerance : float
+        Adaptive members (``first``, ``add``, ``tolerance`` in the YAML): a
+        cell runs ``members_first`` of them, then ``members_add`` more at a
+        time while their prediction half-width exceeds ``members_tolerance``
+        x max(|u_mean|, 0.1 U), up to all of ``members``
+        (:func:`sweepib.analysis.uncertainty.members_needed`); 0: all at once.
     source : str
         Where the choices are measured.
     notes : dict mechanism -> str
@@ -210,12 +216,15 @@ class Convergence:
     member_key: str = ""
     members: tuple = (0.0,)
     member_mechanisms: tuple = ()
+    members_first: int = 0
+    members_add: int = 2
+    members_tolerance: float = 0.0
     source: str = ""
     notes: dict = field(default_factory=dict)
 
 
 _CONVERGE_KEYS = ("levels", "order", "members", "source", "notes")
-_MEMBER_KEYS = ("key", "relative", "mechanisms")
+_MEMBER_KEYS = ("key", "relative", "mechanisms", "first", "add", "tolerance")
 
 
 def convergence(name: str | None) -> Convergence | None:
@@ -275,4 +284,20 @@ def convergence(name: str | None) -> Convergence | None:
             raise SceneError(f"{src}: converge.members.mechanisms: expected a list of mechanisms from "
                              f"{sorted(MECHANISMS)}, got {mechs!r}")
         out.update(member_key=key, members=eps, member_mechanisms=tuple(mechs))
+        if any(k in members for k in ("first", "add", "tolerance")):
+            out.update(_adaptive(src, members, len(eps)))
     return Convergence(**out)
+
+
+def _adaptive(src: str, members: dict, most: int) -> dict:
+    """The adaptive members' ``first``, ``add`` and ``tolerance``, checked."""
+    first, add = members.get("first", most), members.get("add", 2)
+    for name, v, lo in (("first", first, 3), ("add", add, 1)):
+        if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= most:
+            raise SceneError(f"{src}: converge.members.{name}: {v!r} is out of range; allowed an integer in "
+                             f"[{lo}, {most}] (the number of members in converge.members.relative)")
+    tol = _number(src, "converge.members.tolerance", members.get("tolerance"))
+    if not 0 < tol < 1:
+        raise SceneError(f"{src}: converge.members.tolerance: {tol!r} is out of range; allowed (0, 1) "
+                         "(a fraction of max(|u_mean|, 0.1 U))")
+    return dict(members_first=first, members_add=add, members_tolerance=tol)

@@ -23,7 +23,7 @@ CONVENTIONS = "CF-1.8"
 #: its own cells, sweepib.study.cube.finished_cells, leaves them out and forms them again).
 BAND_VARIABLES = ("u_mean_error", "u_mean_error_method", "u_mean_error_grid", "u_mean_error_members",
                   "u_mean_extrapolated", "u_mean_order", "u_mean_level", "status_level", "job_level", "h_level",
-                  "u_mean_member")
+                  "u_mean_member", "members_used")
 
 ERROR_ATTRS = {"units": "1", "long_name": "95 % error band of u_mean: half-width, u/U"}
 _METHOD = {"long_name": "how u_mean_error was obtained"}
@@ -132,6 +132,7 @@ def converged(cube: xr.Dataset, conv: Convergence, h: list[float], mechanisms: d
     grid_err, order, extrap = (np.full(shape, np.nan) for _ in range(3))
     member_err, total = np.full(shape, np.nan), np.full(shape, np.nan)
     u_best = np.full(shape, np.nan)
+    used = np.zeros(shape, int)
     how = np.full(shape, "", dtype=object)
     for index in np.ndindex(*shape):
         sel = dict(zip(dims, index))
@@ -148,6 +149,7 @@ def converged(cube: xr.Dataset, conv: Convergence, h: list[float], mechanisms: d
         mine = None
         if members is not None and (members.status != "excluded").sum() > 1:
             mine = members.u_mean.where(members.status == "ok").values.astype(float)
+            used[index] = int((members.status != "excluded").sum())
         band, member_err[index], total[index] = cell_band(h, np.where(ok, u, np.nan), mine, conv.order)
         u_best[index], grid_err[index], order[index], extrap[index] = band.value, band.error, band.order, \
             band.extrapolated
@@ -181,9 +183,14 @@ def converged(cube: xr.Dataset, conv: Convergence, h: list[float], mechanisms: d
         out = out.assign_coords(member=("member", cube.member.values, dict(cube.member.attrs)))
         out["u_mean_member"] = (dims + ["member"], cube.u_mean.isel(level=0).transpose(*dims, "member").values,
                                 {"units": "1", "long_name": "u_mean of each perturbed member, coarsest level"})
+        out["members_used"] = (dims, used, {"units": "1", "long_name": "members run on the coarsest level (0: "
+                                            "none; adaptive members stop once their band is within tolerance)"})
     out.attrs["converge"] = (f"preset {conv.preset}: levels {dict(conv.levels)}, order {conv.order:g}"
                              + (f", members {conv.member_key} x (1 + {list(conv.members)}) for "
                                 f"{list(conv.member_mechanisms)}" if conv.member_key else "")
+                             + (f", {conv.members_first} first, {conv.members_add} more at a time while their "
+                                f"half-width exceeds {conv.members_tolerance:g} x max(|u_mean|, 0.1)"
+                                if conv.members_first else "")
                              + (f"; {conv.source}" if conv.source else ""))
     return _link(out)
 

@@ -264,7 +264,7 @@ def plan(sweep: Sweep | str | os.PathLike | dict, *, preset: str | None = None,
 
     if not isinstance(sweep, Sweep):
         sweep = load_sweep(sweep, preset)
-    jobs = expand(sweep) if jobs is None else jobs
+    jobs = expand(sweep, results=results) if jobs is None else jobs
     layout = Layout(Path(results).resolve(), sweep.name)
     allowed = ("ok",) if retry_failed else FINISHED
     kept = finished_cells(layout.cube)   # jobs gathered before whose files are gone
@@ -321,7 +321,7 @@ def run_sweep(sweep: Sweep | str | os.PathLike | dict, *, preset: str | None = N
     if not isinstance(sweep, Sweep):
         sweep = load_sweep(sweep, preset)
     _check_options(n_jobs, backend, scheduler, checkpoint_seconds)
-    jobs = expand(sweep)   # every scene validated before anything is written
+    jobs = expand(sweep, results=results)   # every scene validated before anything is written
     layout = Layout(Path(results).resolve(), sweep.name)
     with _lock(layout):
         layout.jobs.mkdir(parents=True, exist_ok=True)
@@ -335,19 +335,18 @@ def run_sweep(sweep: Sweep | str | os.PathLike | dict, *, preset: str | None = N
         _write_plan(sweep, jobs, layout)
         report = SweepReport(sweep.name, len(jobs))
         report.set_aside = [(st.job.label(), st.set_aside) for st in states if st.set_aside]
-        todo, seen = [], set()
-        for st in states:
-            if st.status is not None and (st.status == "ok" or not retry_failed and st.status in FINISHED):
-                report.statuses[st.job.digest] = st.status
-                report.skipped += st.source != "reused"
-                report.reused += st.source == "reused"
-                layout.checkpoint_file(st.job.digest).unlink(missing_ok=True)   # killed after its job file
-            elif st.job.digest not in seen:  # identical scenes inside one sweep run once
-                seen.add(st.job.digest)
-                todo.append(st.job)
+        todo = _todo(states, report, layout, retry_failed)
         if report.skipped or report.reused:
             log.info("%s: %d of %d jobs already finished", sweep.name, len(jobs) - len(todo), len(jobs))
         _run_todo(todo, report, layout, n_jobs, backend, scheduler, checkpoint_seconds, progress)
+        while more := _more_members(sweep, jobs, results):   # adaptive members: another round
+            log.info("%s: %d more members for the cells whose members' band is still wide", sweep.name, len(more))
+            jobs += more
+            report.jobs = len(jobs)
+            _, states, _ = plan(sweep, results=results, retry_failed=retry_failed, act=True, jobs=more)
+            _run_todo(_todo(states, report, layout, retry_failed), report, layout, n_jobs, backend, scheduler,
+                      checkpoint_seconds, progress)
+            _write_plan(sweep, jobs, layout)
         for job in jobs:
             report.statuses.setdefault(job.digest, "missing")
             status = report.statuses[job.digest]
@@ -358,6 +357,30 @@ def run_sweep(sweep: Sweep | str | os.PathLike | dict, *, preset: str | None = N
         if gather_cube:   # the cube is unchanged since `kept` was read: we hold the lock
             report.cube = gather_jobs(sweep, jobs, layout, kept)
     return report
+
+
+def _todo(states, report: SweepReport, layout: Layout, retry_failed: bool) -> list[Job]:
+    """The jobs of ``states`` to run (each scene once); the finished ones are recorded in ``report``."""
+    todo, seen = [], set()
+    for st in states:
+        if st.status is not None and (st.status == "ok" or not retry_failed and st.status in FINISHED):
+            report.statuses[st.job.digest] = st.status
+            report.skipped += st.source != "reused"
+            report.reused += st.source == "reused"
+            layout.checkpoint_file(st.job.digest).unlink(missing_ok=True)   # killed after its job file
+        elif st.job.digest not in seen:  # identical scenes inside one sweep run once
+            seen.add(st.job.digest)
+            todo.append(st.job)
+    return todo
+
+
+def _more_members(sweep: Sweep, jobs: list[Job], results) -> list[Job]:
+    """The members the finished ones now call for that ``jobs`` lacks (adaptive members; else none)."""
+    conv = sweep.convergence
+    if conv is None or not conv.members_first:
+        return []
+    have = {j.digest for j in jobs}
+    return [j for j in expand(sweep, results=results) if j.digest not in have]
 
 
 def _check_options(n_jobs, backend, scheduler, checkpoint_seconds) -> None:
@@ -380,9 +403,10 @@ def _run_todo(todo, report, layout, n_jobs, backend, scheduler, checkpoint_secon
                disable=not progress, dynamic_ncols=True, smoothing=0)
     failed = sum(st != "ok" for st in report.statuses.values())   # recorded earlier
     workers = n_jobs if backend == "loky" or not scheduler else None
+    ran = report.ran   # (an earlier round's)
 
     def postfix():
-        left = len(todo) - report.ran
+        left = len(todo) - (report.ran - ran)
         running = min(left, workers) if workers else left
         bar.set_postfix_str(f"failed={failed} running={running}")
 

@@ -35,7 +35,7 @@ def rehash(sweep: Sweep | str | os.PathLike | dict, *, preset: str | None = None
 
     if not isinstance(sweep, Sweep):
         sweep = load_sweep(sweep, preset)
-    wanted = {job.digest for job in expand(sweep)}
+    wanted = {job.digest for job in expand(sweep, results=results)}
     layout = Layout(Path(results).resolve(), sweep.name)
     moved = 0
     for path in sorted(layout.jobs.glob("*.nc")) if layout.jobs.exists() else []:
@@ -65,7 +65,7 @@ def resummarize(sweep: Sweep | str | os.PathLike | dict, *, preset: str | None =
         sweep = load_sweep(sweep, preset)
     layout = Layout(Path(results).resolve(), sweep.name)
     n = 0
-    for job in expand(sweep):
+    for job in expand(sweep, results=results):
         path = layout.job_file(job.digest)
         if job_status(path) != "ok":
             continue
@@ -148,7 +148,7 @@ def gather(sweep: Sweep | str | os.PathLike | dict, *, preset: str | None = None
     if not isinstance(sweep, Sweep):
         sweep = load_sweep(sweep, preset)
     layout = Layout(Path(results).resolve(), sweep.name)
-    jobs, kept = expand(sweep), finished_cells(layout.cube)
+    jobs, kept = expand(sweep, results=results), finished_cells(layout.cube)
     for job in jobs:
         path = layout.job_file(job.digest)
         why = io.unreadable(path) if path.exists() else None

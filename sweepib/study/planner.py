@@ -84,13 +84,16 @@ def _unwanted_member(sweep: Sweep, index: tuple, rel: dict, mechanism: str) -> b
     return index[level] != 0 or mechanism not in conv.member_mechanisms
 
 
-def expand(sweep: Sweep | str | os.PathLike | dict, preset: str | None = None) -> list[Job]:
+def expand(sweep: Sweep | str | os.PathLike | dict, preset: str | None = None,
+           results: str | os.PathLike | None = None) -> list[Job]:
     """Build and validate every job of a sweep.
 
     Raises :class:`SceneError` naming the sweep entry if any job's scene is
     invalid, before anything runs. Excluded points are left out.
     Each job runs single-threaded (``solver.fft_threads = 1``) unless the
-    sweep sets ``solver.fft_threads`` itself.
+    sweep sets ``solver.fft_threads`` itself. Under a preset with adaptive
+    members, a cell has the members its finished ones in ``results`` call
+    for (:func:`_adaptive_members`; without ``results``, the first round).
     """
     if not isinstance(sweep, Sweep):
         sweep = load_sweep(sweep, preset)
@@ -123,9 +126,60 @@ def expand(sweep: Sweep | str | os.PathLike | dict, preset: str | None = None) -
         if _unwanted_member(sweep, index, rel, scene.mechanism.name):
             continue
         jobs.append(Job(scene=scene, coords=coords, index=index, digest=scene.digest()))
+    jobs = _adaptive_members(sweep, jobs, results)
     if sweep.exclude and len(jobs) == 0:
         raise sweep_error(sweep.source, "exclude: every job is excluded")
     for i, rule in enumerate(sweep.exclude):
         if not any(_matches(rule, p) for _, _, p, _, _ in _points(sweep)):
             raise sweep_error(sweep.source, f"exclude[{i}]: {rule} matches no job (a typo in a value?)")
     return jobs
+
+
+def _adaptive_members(sweep: Sweep, jobs: list[Job], results) -> list[Job]:
+    """``jobs`` without the members their cells do not need yet: a cell's
+    members in order, as many as :func:`~sweepib.analysis.uncertainty.members_needed`
+    gives for the u_mean of those finished in ``results`` (job files, else
+    the last cube's cells)."""
+    conv = sweep.convergence
+    if conv is None or not conv.members_first or "member" not in sweep.dims():
+        return jobs
+    from ..analysis.uncertainty import members_needed
+    at = sweep.dims().index("member")
+    cells: dict = {}
+    for job in jobs:
+        cells.setdefault(job.index[:at] + job.index[at + 1:], []).append(job)
+    value = _member_values(sweep, results)
+    keep = set()
+    for members in cells.values():
+        members.sort(key=lambda j: j.index[at])
+        n = members_needed([value(j.digest) for j in members], first=conv.members_first,
+                           add=conv.members_add, tolerance=conv.members_tolerance, most=len(members))
+        keep.update(id(j) for j in members[:n])
+    return [j for j in jobs if id(j) in keep]
+
+
+def _member_values(sweep: Sweep, results):
+    """digest -> u_mean of a finished job (NaN if it did not finish ok), None if not run."""
+    if results is None:
+        return lambda digest: None
+    from pathlib import Path
+
+    from .. import io
+    from .cube import finished_cells
+    from .layout import FINISHED, Layout, job_status
+    layout = Layout(Path(results).resolve(), sweep.name)
+    kept = finished_cells(layout.cube)
+
+    def value(digest):
+        path = layout.job_file(digest)
+        status = job_status(path)
+        if status == "ok":
+            with io.read(path) as ds:
+                return float(ds.u_mean)
+        if status in FINISHED:
+            return math.nan
+        cell = kept.get(digest)
+        if cell is None or cell.attrs.get("status") not in FINISHED:
+            return None
+        return float(cell.u_mean) if cell.attrs["status"] == "ok" else math.nan
+    return value
