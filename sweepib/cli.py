@@ -66,8 +66,16 @@ def _cmd_run(args) -> int:
                  else "rerun the same command to start it again")
         print(f"sweepib: interrupted; the partial run is in {out} (status interrupted); {again}", file=sys.stderr)
         return EXIT_INTERRUPTED
+    if "scene" in ds.attrs:   # the preset's measured band, where its table has the cell
+        from . import scene_from_dataset
+        from .scene.presets import error_table
+        from .study.bands import run_band
+        ds = run_band(ds, scene or scene_from_dataset(ds), error_table(None if scene is None else args.preset))
+        io.write(ds, out)
     a = ds.attrs
-    msg = (f"{out}: status={a['status']} u_mean={float(ds.u_mean):.4g} "
+    band = float(ds.u_mean_error) if "u_mean_error" in ds else math.nan
+    msg = (f"{out}: status={a['status']} u_mean={float(ds.u_mean):.4g}"
+           + (f" ± {band:.2g}" if math.isfinite(band) else "") + " "
            f"min_gap={a.get('min_gap', math.nan):.3g} steps={a.get('steps', 0)} dt={a.get('dt', math.nan):.3g}s "
            f"wall={a['wall_time']:.1f}s")
     if "calibration_status" in a:
@@ -209,6 +217,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("scene", nargs="?", help="scene YAML file (omit with --resume)")
     r.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="override a scene key, e.g. --set fluid.wo=2 (repeatable)")
+    r.add_argument("--preset", help="resolution preset applied under --set (quick, standard, paper, or a YAML "
+                                    "file); its measured error table gives the file's u_mean_error")
     r.add_argument("-o", "--output", help="output NetCDF (default results/<scene>.nc)")
     r.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     r.add_argument("--strict", action="store_true", help=argparse.SUPPRESS)   # the default now: exit 3 if not ok

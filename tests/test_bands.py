@@ -58,6 +58,23 @@ def test_the_table_holds_only_at_its_frequency(tmp_path):
     assert np.isnan(cube.u_mean_error).all() and "2 Hz" in str(cube.u_mean_error_method.values.ravel()[0])
 
 
+def test_a_run_file_carries_its_presets_band_or_says_where_a_band_comes_from(tmp_path, capsys):
+    from sweepib import cli
+    preset = _preset(tmp_path, {"grid.nx": 64, "grid.ny": 40, "error_budget": {
+        "frequency": 1.0, "relative": {"peristalsis": {1: 0.1}}}})
+    tiny = [a for k, v in TINY.items() for a in ("--set", f"{k}={v}")]
+    out = tmp_path / "run.nc"
+    assert cli.main(["run", str(SCENES / "peristalsis.yaml"), "--preset", preset, *tiny, "-q", "-o", str(out)]) == 0
+    ds = io.read(out)
+    assert float(ds.u_mean_error) == pytest.approx(0.1 * abs(float(ds.u_mean)))
+    assert str(ds.u_mean_error_method.values).startswith("table") and "±" in capsys.readouterr().out
+    assert ds.u_mean.attrs["ancillary_variables"] == "u_mean_error u_mean_error_method"
+    assert cli.main(["run", str(SCENES / "peristalsis.yaml"), "--set", "grid.nx=64", "--set", "grid.ny=40", *tiny,
+                     "-q", "-o", str(out)]) == 0
+    ds = io.read(out)
+    assert np.isnan(ds.u_mean_error) and "--preset" in str(ds.u_mean_error_method.values)
+
+
 CONVERGE = {"converge": {"levels": {"grid.nx": [64, 72, 80], "grid.ny": [40, 45, 50]}, "order": 1.0,
                          "members": {"key": "fluid.rho", "relative": [0.0, 1e-10, 2e-10],
                                      "mechanisms": ["impedance"]}}}

@@ -64,10 +64,29 @@ def _link(cube: xr.Dataset) -> xr.Dataset:
     return cube
 
 
+def table_cell(table: ErrorTable, scene, u: float, status: str) -> tuple[float, str]:
+    """One run's table band and how it was obtained: |error| x |u| (relative)
+    or |error| (absolute, U) of the table's cell at the scene's mechanism, Wo
+    and frequency; NaN, saying why, where the table has no such cell or the
+    run is not ok."""
+    if status != "ok":
+        return math.nan, "no band: the job did not finish ok"
+    cell = table.error(scene.mechanism.name, scene.wo, scene.time.frequency)
+    if cell is None:
+        note = table.notes.get(scene.mechanism.name)
+        return math.nan, (f"no band: preset {table.preset} has no measured error at {scene.mechanism.name}, "
+                          f"Wo {scene.wo:g}, {scene.time.frequency:g} Hz" + (f" ({note})" if note else ""))
+    kind, value = cell
+    return (abs(value) * abs(u) if kind == "relative" else abs(value),
+            f"table: preset {table.preset}'s measured error at this (mechanism, Wo), {kind} "
+            f"{value:+g}; not a per-run estimate" + (f" ({table.source})" if table.source else ""))
+
+
+_TABLE_COMMENT = "the preset's measured u_mean error table (its YAML's error_budget)"
+
+
 def table_bands(cube: xr.Dataset, table: ErrorTable, scenes: dict) -> xr.Dataset:
-    """``u_mean_error`` of a one-grid preset: |error| x |u_mean| (relative) or
-    |error| (absolute, U) of the table's cell at the job's mechanism, Wo and
-    frequency; NaN where the table has no such cell or the job is not ok.
+    """``u_mean_error`` of a one-grid preset (:func:`table_cell` of each job).
 
     ``scenes``: position in the cube (a tuple of indices) -> the job's Scene.
     """
@@ -75,25 +94,25 @@ def table_bands(cube: xr.Dataset, table: ErrorTable, scenes: dict) -> xr.Dataset
     err = np.full(cube.status.shape, np.nan)
     how = np.full(cube.status.shape, "", dtype=object)
     for index, scene in scenes.items():
-        if str(cube.status.values[index]) != "ok":
-            how[index] = "no band: the job did not finish ok"
-            continue
-        cell = table.error(scene.mechanism.name, scene.wo, scene.time.frequency)
-        u = float(cube.u_mean.values[index])
-        if cell is None:
-            how[index] = (f"no band: preset {table.preset} has no measured error at {scene.mechanism.name}, "
-                          f"Wo {scene.wo:g}, {scene.time.frequency:g} Hz")
-            note = table.notes.get(scene.mechanism.name)
-            how[index] += f" ({note})" if note else ""
-            continue
-        kind, value = cell
-        err[index] = abs(value) * abs(u) if kind == "relative" else abs(value)
-        how[index] = (f"table: preset {table.preset}'s measured error at this (mechanism, Wo), {kind} "
-                      f"{value:+g}; not a per-run estimate" + (f" ({table.source})" if table.source else ""))
-    cube["u_mean_error"] = (dims, err, dict(ERROR_ATTRS, comment="the preset's measured u_mean error table "
-                                                                 "(its YAML's error_budget)"))
+        err[index], how[index] = table_cell(table, scene, float(cube.u_mean.values[index]),
+                                            str(cube.status.values[index]))
+    cube["u_mean_error"] = (dims, err, dict(ERROR_ATTRS, comment=_TABLE_COMMENT))
     cube["u_mean_error_method"] = (dims, how.astype(str), _METHOD)
     return _link(cube)
+
+
+def run_band(ds: xr.Dataset, scene, table: ErrorTable) -> xr.Dataset:
+    """A run file's ``u_mean_error`` from the table of the preset it ran
+    under (an empty table for none: NaN, and the method says where a band
+    comes from)."""
+    if table.measured:
+        err, how = table_cell(table, scene, float(ds.u_mean), str(ds.attrs.get("status")))
+    else:
+        err, how = math.nan, ("no band: a run's band is its preset's measured error table (sweepib run "
+                              "--preset quick or standard) or a converged sweep's (docs/guide/errors.md)")
+    ds["u_mean_error"] = ((), err, dict(ERROR_ATTRS, comment=_TABLE_COMMENT))
+    ds["u_mean_error_method"] = ((), how, _METHOD)
+    return _link(ds)
 
 
 def cell_band(h, u_levels, u_members, order: float):
