@@ -150,6 +150,31 @@ def test_adaptive_members_are_added_in_rounds_until_their_band_is_within_toleran
     assert float(cell.u_mean_error_members) == pytest.approx(member_halfwidth(cell.u_mean_member.values[:3]))
 
 
+def test_each_period_gets_its_band_as_the_mean_does():
+    """u_pulse_error on a hand-made cube of known levels and members: per
+    period the GCI of the levels combined with the members' half-width; a
+    period the finest level lacks has none; a cell without members has the GCI alone."""
+    import xarray as xr
+    from sweepib.study.bands import _pulse_bands
+
+    h = [3.0, 2.0, 1.0]
+    pulses = np.array([[1.30, 1.20, 1.15], [2.0, 1.9, np.nan]])          # (pulse, level)
+    members = np.array([[1.30, 1.32, 1.27], [2.0, 2.1, 1.95]])            # (pulse, member) at level 0
+    u = np.full((2, 3, 3, 2), np.nan)                                    # (mechanism, level, member, pulse)
+    u[:, :, 0, :] = pulses.T
+    u[0, 0, :, :] = members.T
+    status = np.full((2, 3, 3), "excluded", dtype=object)
+    status[:, :, 0] = "ok"
+    status[0, 0, :] = "ok"
+    cube = xr.Dataset({"u_pulse": (("mechanism", "level", "member", "pulse"), u),
+                       "status": (("mechanism", "level", "member"), status)},
+                      coords={"mechanism": ["a", "b"], "level": [1, 2, 3], "member": [0.0, 1e-10, 2e-10]})
+    got = _pulse_bands(cube, h, 1.0, ["mechanism"])
+    assert got[0, 0] == pytest.approx(combine(gci(h, pulses[0]).error, member_halfwidth(members[0])))
+    assert got[1, 0] == pytest.approx(gci(h, pulses[0]).error)
+    assert np.isnan(got[:, 1]).all()
+
+
 @pytest.mark.parametrize("bad, message", [
     ({"levels": {"grid.nx": [32]}, "order": 1}, r"converge.levels.grid.nx: expected a list of at least 2"),
     ({"levels": {"grid.nx": [32, 48], "grid.ny": [32, 40, 48]}, "order": 1}, r"different lengths"),

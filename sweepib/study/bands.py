@@ -23,7 +23,7 @@ CONVENTIONS = "CF-1.8"
 #: its own cells, sweepib.study.cube.finished_cells, leaves them out and forms them again).
 BAND_VARIABLES = ("u_mean_error", "u_mean_error_method", "u_mean_error_grid", "u_mean_error_members",
                   "u_mean_extrapolated", "u_mean_order", "u_mean_level", "status_level", "job_level", "h_level",
-                  "u_mean_member", "members_used")
+                  "u_mean_member", "members_used", "u_pulse_error")
 
 ERROR_ATTRS = {"units": "1", "long_name": "95 % error band of u_mean: half-width, u/U"}
 _METHOD = {"long_name": "how u_mean_error was obtained"}
@@ -189,6 +189,11 @@ def converged(cube: xr.Dataset, conv: Convergence, h: list[float], mechanisms: d
     out["u_mean_order"] = (dims, order, {"units": "1", "long_name": "order of convergence the band used "
                                          "(observed from three levels, or the preset's measured order)"})
     out["u_mean_error_method"] = (dims, how.astype(str), _METHOD)
+    if "u_pulse" in cube and "pulse" in cube.dims:
+        out["u_pulse_error"] = (dims + ["pulse"], _pulse_bands(cube, h, conv.order, dims),
+                                dict(ERROR_ATTRS, long_name="95 % error band of u_pulse: half-width, u/U",
+                                     comment="each period's band formed as u_mean_error's"))
+        out["u_pulse"].attrs["ancillary_variables"] = "u_pulse_error"
     level_attrs = dict(cube.level.attrs)
     out = out.assign_coords(level=("level", cube.level.values, level_attrs))
     out["u_mean_level"] = (dims + ["level"], levels_u.transpose(*dims, "level").values,
@@ -212,6 +217,29 @@ def converged(cube: xr.Dataset, conv: Convergence, h: list[float], mechanisms: d
                                 if conv.members_first else "")
                              + (f"; {conv.source}" if conv.source else ""))
     return _link(out)
+
+
+def _pulse_bands(cube: xr.Dataset, h, order: float, dims: list[str]) -> np.ndarray:
+    """Each cell's and period's band of u_pulse (dims + pulse), as :func:`converged`
+    forms u_mean's: the GCI of the levels' u_pulse that period, in quadrature
+    with the members' half-width; NaN where the finest level has no value."""
+    has_members = "member" in cube.dims
+    base = cube.isel(member=0) if has_members else cube
+    levels = base.u_pulse.where(base.status == "ok").transpose(*dims, "level", "pulse").values.astype(float)
+    members = None
+    if has_members:
+        first = cube.isel(level=0)
+        members = first.u_pulse.where(first.status == "ok").transpose(*dims, "member", "pulse").values.astype(float)
+        ran = (first.status != "excluded").transpose(*dims, "member").values
+    out = np.full(levels.shape[:-2] + levels.shape[-1:], np.nan)
+    for index in np.ndindex(*levels.shape[:-2]):
+        for k in range(levels.shape[-1]):
+            u = levels[index][:, k]
+            if not np.isfinite(u[-1]):
+                continue
+            mine = members[index][:, k] if members is not None and ran[index].sum() > 1 else None
+            out[index + (k,)] = cell_band(h, u, mine, order)[2]
+    return out
 
 
 def cell_mechanisms(jobs, dims: list[str]) -> dict:
