@@ -243,22 +243,9 @@ def kymograph_fronts(
     max_step = float(np.median(np.diff(s))) * scale / (_MIN_SPEED * (s[-1] - s[0]))
     beats, starts = beat_fronts(link_fronts(times, max_step), active, t, period, t_origin)
 
-    n_beat, dt = len(beats), float(np.median(np.diff(t)))
-    front = np.full((n_beat, s.size), np.nan)
-    s_init = np.full(n_beat, np.nan)
-    speeds, r2s, reach = (np.full((n_beat, 2), np.nan) for _ in range(3))
-    counts = np.zeros((n_beat, 2), dtype=np.int64)
-    steady = np.zeros((n_beat, 2), dtype=bool)
-    for b, chain in enumerate(beats):
-        if not chain:
-            continue
-        js = np.fromiter(chain, dtype=np.int64)
-        front[b, js] = [chain[j] for j in js]
-        s_init[b] = s0 = s[js[int(np.argmin(front[b, js]))]]
-        far = np.abs(s - s0) >= init_exclusion
-        for side, mask in enumerate(((s < s0) & far, (s > s0) & far)):
-            speeds[b, side], r2s[b, side], counts[b, side], reach[b, side], steady[b, side] = _fit_way(
-                s, front[b], s0, mask, min_stations, dt)
+    n_beat = len(beats)
+    front, s_init, speeds, r2s, counts, reach, steady = _fit_beats(
+        s, beats, init_exclusion, min_stations, float(np.median(np.diff(t))))
     away = np.column_stack([speeds[:, 0] < 0, speeds[:, 1] > 0])
     good = np.isfinite(speeds) & (r2s >= min_r2) & (reach >= min_extent) & away & steady
     speeds = np.where(good, speeds, np.nan)
@@ -279,6 +266,30 @@ def kymograph_fronts(
         bidirectional=bool(2 * int((good[:, 0] & good[:, 1]).sum()) > n_beat),
         wave_speed=float(max(sides)) if sides else np.nan, reason_code=code,
     )
+
+
+def _fit_beats(s, beats, init_exclusion, min_stations, dt):
+    """Per beat (its chain: station -> front time): the front times over the
+    stations, the initiation site (the earliest station) and, on each side of
+    it (left, right), the fit of :func:`_fit_way` (speed, R², stations, reach,
+    steady), stations within ``init_exclusion`` of the site left out."""
+    n_beat = len(beats)
+    front = np.full((n_beat, s.size), np.nan)
+    s_init = np.full(n_beat, np.nan)
+    speeds, r2s, reach = (np.full((n_beat, 2), np.nan) for _ in range(3))
+    counts = np.zeros((n_beat, 2), dtype=np.int64)
+    steady = np.zeros((n_beat, 2), dtype=bool)
+    for b, chain in enumerate(beats):
+        if not chain:
+            continue
+        js = np.fromiter(chain, dtype=np.int64)
+        front[b, js] = [chain[j] for j in js]
+        s_init[b] = s0 = s[js[int(np.argmin(front[b, js]))]]
+        far = np.abs(s - s0) >= init_exclusion
+        for side, mask in enumerate(((s < s0) & far, (s > s0) & far)):
+            speeds[b, side], r2s[b, side], counts[b, side], reach[b, side], steady[b, side] = _fit_way(
+                s, front[b], s0, mask, min_stations, dt)
+    return front, s_init, speeds, r2s, counts, reach, steady
 
 
 def _station_fronts(t, contraction, threshold, reference):

@@ -194,11 +194,20 @@ def converged(cube: xr.Dataset, conv: Convergence, h: list[float], mechanisms: d
                                 dict(ERROR_ATTRS, long_name="95 % error band of u_pulse: half-width, u/U",
                                      comment="each period's band formed as u_mean_error's"))
         out["u_pulse"].attrs["ancillary_variables"] = "u_pulse_error"
-    level_attrs = dict(cube.level.attrs)
-    out = out.assign_coords(level=("level", cube.level.values, level_attrs))
-    out["u_mean_level"] = (dims + ["level"], levels_u.transpose(*dims, "level").values,
+    out = _per_run(out, cube, dims, h, used)
+    out.attrs["converge"] = _converge_text(conv)
+    return _link(out)
+
+
+def _per_run(out: xr.Dataset, cube: xr.Dataset, dims: list[str], h, used) -> xr.Dataset:
+    """``out`` with the runs behind each cell: every level's u_mean, status,
+    job and cell size (dim ``level``), and the members' u_mean and count (dim ``member``)."""
+    has_members = "member" in cube.dims
+    base = cube.isel(member=0) if has_members else cube
+    out = out.assign_coords(level=("level", cube.level.values, dict(cube.level.attrs)))
+    out["u_mean_level"] = (dims + ["level"], base.u_mean.transpose(*dims, "level").values,
                            {"units": "1", "long_name": "u_mean of each grid level"})
-    out["status_level"] = (dims + ["level"], levels_status.transpose(*dims, "level").values.astype(str),
+    out["status_level"] = (dims + ["level"], base.status.transpose(*dims, "level").values.astype(str),
                            {"long_name": "job status of each grid level"})
     out["h_level"] = ("level", np.asarray(h, float), {"units": "m", "long_name": "cell size of each level"})
     out["job_level"] = (dims + ["level"], base.job.transpose(*dims, "level").values.astype(str),
@@ -209,14 +218,17 @@ def converged(cube: xr.Dataset, conv: Convergence, h: list[float], mechanisms: d
                                 {"units": "1", "long_name": "u_mean of each perturbed member, coarsest level"})
         out["members_used"] = (dims, used, {"units": "1", "long_name": "members run on the coarsest level (0: "
                                             "none; adaptive members stop once their band is within tolerance)"})
-    out.attrs["converge"] = (f"preset {conv.preset}: levels {dict(conv.levels)}, order {conv.order:g}"
-                             + (f", members {conv.member_key} x (1 + {list(conv.members)}) for "
-                                f"{list(conv.member_mechanisms)}" if conv.member_key else "")
-                             + (f", {conv.members_first} first, {conv.members_add} more at a time while their "
-                                f"half-width exceeds {conv.members_tolerance:g} x max(|u_mean|, 0.1)"
-                                if conv.members_first else "")
-                             + (f"; {conv.source}" if conv.source else ""))
-    return _link(out)
+    return out
+
+
+def _converge_text(conv: Convergence) -> str:
+    """The cube's ``converge`` attribute: what each cell ran, in one line."""
+    return (f"preset {conv.preset}: levels {dict(conv.levels)}, order {conv.order:g}"
+            + (f", members {conv.member_key} x (1 + {list(conv.members)}) for "
+               f"{list(conv.member_mechanisms)}" if conv.member_key else "")
+            + (f", {conv.members_first} first, {conv.members_add} more at a time while their "
+               f"half-width exceeds {conv.members_tolerance:g} x max(|u_mean|, 0.1)" if conv.members_first else "")
+            + (f"; {conv.source}" if conv.source else ""))
 
 
 def _pulse_bands(cube: xr.Dataset, h, order: float, dims: list[str]) -> np.ndarray:
