@@ -130,9 +130,15 @@ def page() -> str:
                              ("3 beats", "u_mean", [i for i in ok if ds.periods.values[i] >= 3])):
         by_nx = {int(ds.nx.values[i]): float(ds[var].values[i]) for i in runs}
         if all(n in by_nx for n in GRIDS):
-            p, lim = order_of([by_nx[n] for n in GRIDS], [1.0 / n for n in GRIDS])
-            lines.append(f"- {label}: u/U {', '.join(f'{by_nx[n]:.4f}' for n in GRIDS)} on "
-                         f"{', '.join(f'{n}²' for n in GRIDS)}: order {fmt(p, '{:.2f}')}, limit {fmt(lim, '{:.4f}')}")
+            u = [by_nx[n] for n in GRIDS]
+            p, lim = order_of(u, [1.0 / n for n in GRIDS])
+            steps = [100 * (u[k + 1] - u[k]) / u[k] for k in range(2)]
+            why = "" if math.isfinite(p) else (
+                ": no order, the changes " + ("change sign" if steps[0] * steps[1] < 0 else "grow with refinement")
+                + " (the ladder is not in its asymptotic range)")
+            lines.append(f"- {label}: u/U {', '.join(f'{x:.4f}' for x in u)} on "
+                         f"{', '.join(f'{n}²' for n in GRIDS)} (changes {steps[0]:+.1f} %, {steps[1]:+.1f} %): "
+                         f"order {fmt(p, '{:.2f}')}, limit {fmt(lim, '{:.4f}')}{why}")
         else:
             have = ", ".join(f"{n}²" for n in sorted(by_nx)) or "none"
             lines.append(f"- {label}: not all three grids run (have: {have}); no order yet")
@@ -143,11 +149,19 @@ def page() -> str:
 def _headline(ds, ok) -> str:
     if not ok:
         return "No run finished ok."
-    i = min(ok, key=lambda j: ds.nx.values[j])
-    return (f"With dt: auto the Ciona-sized heart runs ok: on {int(ds.nx.values[i])}² peak contraction "
-            f"{1 - ds.min_gap.values[i]:.3f} (muscle rest length 0.251 d), rigid walls within "
-            f"{100 * ds.max_tether_drift.values[i]:.2f} % of d, u/U {ds.u_mean.values[i]:.3f} "
-            f"over {ds.periods.values[i]:g} beat{'s' if ds.periods.values[i] != 1 else ''}.")
+    grids = sorted({int(ds.nx.values[i]) for i in ok})
+    drift = max(float(ds.max_tether_drift.values[i]) for i in ok)
+    gaps = [1 - float(ds.min_gap.values[i]) for i in ok]
+    text = (f"With dt: auto the Ciona-sized heart runs ok on {', '.join(f'{n}²' for n in grids)}: peak contraction "
+            f"{min(gaps):.3f}-{max(gaps):.3f} (muscle rest length 0.251 d), rigid walls within {100 * drift:.2f} % of d")
+    beats = {int(ds.nx.values[i]): float(ds.u_mean.values[i]) for i in ok if ds.periods.values[i] >= 3}
+    if all(n in beats for n in GRIDS):
+        u = [beats[n] for n in GRIDS]
+        text += (f"; u/U over 3 beats {', '.join(f'{x:.3f}' for x in u)} on {', '.join(f'{n}²' for n in GRIDS)}, "
+                 f"changes {100 * (u[1] - u[0]) / u[0]:+.1f} % and {100 * (u[2] - u[1]) / u[1]:+.1f} %")
+        if not math.isfinite(order_of(u, [1.0 / n for n in GRIDS])[0]):
+            text += ": no observed order, the ladder is not in its asymptotic range at these grids"
+    return text + "."
 
 
 def main(argv=None) -> int:
