@@ -113,8 +113,7 @@ class OutputSpec:
                       doc="rigid cross-section where u/U is measured: top tube middle, or a bend")
     section_points: int = ranged(16, 2, 1000, doc="sample points across the section")
     boundary: bool = flag(True, "write boundary positions")
-    fields: tuple = field(default=(), metadata=dict(
-        choices=("vorticity", "pressure", "tracers"), doc="optional fields"))
+    fields: tuple = choice((), ("vorticity", "pressure", "tracers"), "optional fields")
     snapshots_per_period: int = ranged(4, 1, 1000, doc="cadence of optional fields")
     n_tracers: int = ranged(2000, 1, 10 ** 7, doc="passive tracers (when 'tracers' is asked)")
     seed: int = ranged(0, 0, 2 ** 31, doc="tracer seed")
