@@ -33,9 +33,10 @@ run: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest -q -n 2 --dist loadfile -m "not long"
 
-## the long-horizon stability runs (dt: auto outlasts instabilities that 200-step probes miss; 3 runs of 1-2 min)
+## the long-horizon stability runs (dt: auto outlasts instabilities that 200-step probes miss; 3 runs of 1-2 min,
+## one process each: on 2 cores they end in about half their sum, where two workers leave one core idle at the end)
 check-long: $(STAMP)
-	$(BIN)/python -m pytest -q -n 2 --dist load -m long
+	$(BIN)/python -m pytest -q -n 3 --dist load -m long
 
 ## what CI runs: the suite, the long runs, the studies' pages
 check: test check-long check-docs
