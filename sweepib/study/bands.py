@@ -31,12 +31,9 @@ _METHOD = {"long_name": "how u_mean_error was obtained"}
 
 def _key_doc(key: str) -> str:
     """The schema's doc of a dotted scene key ('' if none is found)."""
-    from ..mechanisms import MECHANISMS
-    from ..scene.load import _SECTIONS
+    from ..scene.load import field_classes
     section, name = key.split(".", 1)
-    classes = [_SECTIONS[section]] if section in _SECTIONS else (
-        [m.Params for m in MECHANISMS.values() if m.Params is not None] if section == "mechanism" else [])
-    for cls in classes:
+    for cls in (cls for where, _, cls in field_classes() if where == section):
         for f in fields(cls):
             if f.name == name and f.metadata.get("doc"):
                 return str(f.metadata["doc"])
@@ -104,7 +101,7 @@ def table_bands(cube: xr.Dataset, table: ErrorTable, scenes: dict) -> xr.Dataset
 def run_band(ds: xr.Dataset, scene, table: ErrorTable) -> xr.Dataset:
     """A run file's ``u_mean_error`` from the table of the preset it ran
     under (an empty table for none: NaN, and the method says where a band
-    comes from)."""
+    comes from; ``scene`` is then not needed and may be None)."""
     if table.measured:
         err, how = table_cell(table, scene, float(ds.u_mean), str(ds.attrs.get("status")))
     else:
@@ -153,6 +150,7 @@ def converged(cube: xr.Dataset, conv: Convergence, h: list[float], mechanisms: d
     u_best = np.full(shape, np.nan)
     used = np.zeros(shape, int)
     how = np.full(shape, "", dtype=object)
+    member_u, ran = _coarsest_members(cube, "u_mean", dims)
     for index in np.ndindex(*shape):
         sel = dict(zip(dims, index))
         st = levels_status.isel(sel).values
@@ -164,11 +162,9 @@ def converged(cube: xr.Dataset, conv: Convergence, h: list[float], mechanisms: d
         if not ok[-1]:
             how[index] = f"no band: the finest level is {st[-1]}"
             continue
-        members = cube.isel(sel).isel(level=0) if has_members else None
-        mine = None
-        if members is not None and (members.status != "excluded").sum() > 1:
-            mine = members.u_mean.where(members.status == "ok").values.astype(float)
-            used[index] = int((members.status != "excluded").sum())
+        mine = member_u[index] if ran is not None and ran[index] > 1 else None
+        if mine is not None:
+            used[index] = ran[index]
         band, member_err[index], total[index] = cell_band(h, np.where(ok, u, np.nan), mine, conv.order)
         u_best[index], grid_err[index], order[index], extrap[index] = band.value, band.error, band.order, \
             band.extrapolated
@@ -235,23 +231,29 @@ def _pulse_bands(cube: xr.Dataset, h, order: float, dims: list[str]) -> np.ndarr
     """Each cell's and period's band of u_pulse (dims + pulse), as :func:`converged`
     forms u_mean's: the GCI of the levels' u_pulse that period, in quadrature
     with the members' half-width; NaN where the finest level has no value."""
-    has_members = "member" in cube.dims
-    base = cube.isel(member=0) if has_members else cube
+    base = cube.isel(member=0) if "member" in cube.dims else cube
     levels = base.u_pulse.where(base.status == "ok").transpose(*dims, "level", "pulse").values.astype(float)
-    members = None
-    if has_members:
-        first = cube.isel(level=0)
-        members = first.u_pulse.where(first.status == "ok").transpose(*dims, "member", "pulse").values.astype(float)
-        ran = (first.status != "excluded").transpose(*dims, "member").values
+    members, ran = _coarsest_members(cube, "u_pulse", dims)
     out = np.full(levels.shape[:-2] + levels.shape[-1:], np.nan)
     for index in np.ndindex(*levels.shape[:-2]):
         for k in range(levels.shape[-1]):
             u = levels[index][:, k]
             if not np.isfinite(u[-1]):
                 continue
-            mine = members[index][:, k] if members is not None and ran[index].sum() > 1 else None
+            mine = members[index][:, k] if ran is not None and ran[index] > 1 else None
             out[index + (k,)] = cell_band(h, u, mine, order)[2]
     return out
+
+
+def _coarsest_members(cube: xr.Dataset, var: str, dims: list[str]):
+    """``var`` of each cell's members on the coarsest level (dims, member, then
+    var's own dims; NaN where a member is not ok) and how many members each
+    cell ran (dims); ``(None, None)`` without a member dim."""
+    if "member" not in cube.dims:
+        return None, None
+    first = cube.isel(level=0)
+    values = first[var].where(first.status == "ok").transpose(*dims, "member", ...).values.astype(float)
+    return values, (first.status != "excluded").sum("member").transpose(*dims).values
 
 
 def cell_mechanisms(jobs, dims: list[str]) -> dict:
