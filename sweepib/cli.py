@@ -66,12 +66,11 @@ def _cmd_run(args) -> int:
                  else "rerun the same command to start it again")
         print(f"sweepib: interrupted; the partial run is in {out} (status interrupted); {again}", file=sys.stderr)
         return EXIT_INTERRUPTED
-    if "scene" in ds.attrs:   # the preset's measured band, where its table has the cell
-        from . import scene_from_dataset
-        from .scene.presets import error_table
-        from .study.bands import run_band
-        ds = run_band(ds, scene or scene_from_dataset(ds), error_table(None if scene is None else args.preset))
-        io.write(ds, out)
+    from .scene.presets import error_table
+    from .study.bands import run_band
+    # the preset's measured band, where its table has the cell (a resumed run does not know its preset)
+    ds = run_band(ds, scene, error_table(None if scene is None else args.preset))
+    io.write(ds, out)
     a = ds.attrs
     band = float(ds.u_mean_error) if "u_mean_error" in ds else math.nan
     msg = (f"{out}: status={a['status']} u_mean={float(ds.u_mean):.4g}"
