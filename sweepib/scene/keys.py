@@ -13,7 +13,7 @@ import re
 import sys
 from dataclasses import MISSING, fields
 
-from .load import _SECTIONS
+from .load import _SECTIONS, field_classes
 from .schema import MechanismSpec
 
 COMMAND = "python -m sweepib.scene.keys > docs/guide/scene_keys.md"
@@ -166,14 +166,8 @@ def render() -> str:
 
 def _study_knobs() -> list[str]:
     """The keys measured and not adopted (a field's ``study`` metadata), in one table."""
-    from ..mechanisms import MECHANISMS
-
-    classes = [(name, cls) for name, cls in _SECTIONS.items()] + [
-        (f"mechanism ({name})", MECHANISMS[name].Params) for name in sorted(MECHANISMS)
-        if MECHANISMS[name].Params is not None]
-    rows = [(f"`{section.split()[0]}.{f.name}`" + (f" {section.split(' ', 1)[1]}" if " " in section else ""),
-             _default(f), f.metadata["study"])
-            for section, cls in classes for f in fields(cls) if f.metadata.get("study")]
+    rows = [(f"`{section}.{f.name}`" + (f" ({mech})" if mech else ""), _default(f), f.metadata["study"])
+            for section, mech, cls in field_classes() for f in fields(cls) if f.metadata.get("study")]
     out = ["## Study knobs", "",
            "Keys the studies measured and the defaults do not use: each is listed above in its section "
            "too, and here with what was found.", "", "| key | default | what the study found |", "|---|---|---|"]

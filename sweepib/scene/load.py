@@ -22,6 +22,17 @@ _SECTIONS = {
 }
 
 
+def field_classes() -> list[tuple[str, str | None, type]]:
+    """``(section, mechanism or None, dataclass)`` of every section's fields:
+    the fixed sections, then each registered mechanism's parameters (section
+    ``mechanism``, by name)."""
+    from ..mechanisms import MECHANISMS
+
+    return [(name, None, cls) for name, cls in _SECTIONS.items()] + [
+        ("mechanism", name, MECHANISMS[name].Params) for name in sorted(MECHANISMS)
+        if MECHANISMS[name].Params is not None]
+
+
 def scene_from_dict(data: dict) -> Scene:
     """Build and validate a :class:`Scene` from a nested mapping."""
     from ..mechanisms import get_mechanism, MECHANISMS
