@@ -131,19 +131,24 @@ def page() -> str:
         by_nx = {int(ds.nx.values[i]): float(ds[var].values[i]) for i in runs}
         if all(n in by_nx for n in GRIDS):
             u = [by_nx[n] for n in GRIDS]
-            p, lim = order_of(u, [1.0 / n for n in GRIDS])
-            steps = [100 * (u[k + 1] - u[k]) / u[k] for k in range(2)]
-            why = "" if math.isfinite(p) else (
-                ": no order, the changes " + ("change sign" if steps[0] * steps[1] < 0 else "grow with refinement")
-                + " (the ladder is not in its asymptotic range)")
+            p, lim, steps, why = _ladder(u)
             lines.append(f"- {label}: u/U {', '.join(f'{x:.4f}' for x in u)} on "
                          f"{', '.join(f'{n}²' for n in GRIDS)} (changes {steps[0]:+.1f} %, {steps[1]:+.1f} %): "
-                         f"order {fmt(p, '{:.2f}')}, limit {fmt(lim, '{:.4f}')}{why}")
+                         f"order {fmt(p, '{:.2f}')}, limit {fmt(lim, '{:.4f}')}"
+                         + (f": no order, the changes {why} (the ladder is not in its asymptotic range)" if why else ""))
         else:
             have = ", ".join(f"{n}²" for n in sorted(by_nx)) or "none"
             lines.append(f"- {label}: not all three grids run (have: {have}); no order yet")
     ds.close()
     return "\n".join(lines) + "\n\n"
+
+
+def _ladder(u):
+    """(observed order, limit, the two refinements' changes in %, why there is no order or '') of u on GRIDS."""
+    p, lim = order_of(u, [1.0 / n for n in GRIDS])
+    steps = [100 * (u[k + 1] - u[k]) / u[k] for k in range(2)]
+    why = "" if math.isfinite(p) else ("change sign" if steps[0] * steps[1] < 0 else "grow with refinement")
+    return p, lim, steps, why
 
 
 def _headline(ds, ok) -> str:
@@ -157,9 +162,10 @@ def _headline(ds, ok) -> str:
     beats = {int(ds.nx.values[i]): float(ds.u_mean.values[i]) for i in ok if ds.periods.values[i] >= 3}
     if all(n in beats for n in GRIDS):
         u = [beats[n] for n in GRIDS]
+        _, _, steps, why = _ladder(u)
         text += (f"; u/U over 3 beats {', '.join(f'{x:.3f}' for x in u)} on {', '.join(f'{n}²' for n in GRIDS)}, "
-                 f"changes {100 * (u[1] - u[0]) / u[0]:+.1f} % and {100 * (u[2] - u[1]) / u[1]:+.1f} %")
-        if not math.isfinite(order_of(u, [1.0 / n for n in GRIDS])[0]):
+                 f"changes {steps[0]:+.1f} % and {steps[1]:+.1f} %")
+        if why:
             text += ": no observed order, the ladder is not in its asymptotic range at these grids"
     return text + "."
 

@@ -6,8 +6,10 @@ trees can be compared by the identity of what they would run:
 
 Lines: each sweep file of sweeps/ under each preset (``<file> <preset> <job
 label> <digest>``), then each scene of sweeps/scenes/ and validation/scenes/
-as shipped and with each key of digest version 2 set away from its default
-(``<file> <key>=<value> <digest>``).
+as shipped and with each of the version-2 keys in ``LATER`` set away from
+its default (``<file> <key>=<value> <digest>``). The keys are listed here,
+not read from the fields' ``since``, so the script runs on a tree from
+before the digest was versioned too.
 """
 from __future__ import annotations
 
