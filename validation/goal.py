@@ -41,13 +41,6 @@ results/bench/goal-roundoff.nc and results/bench/goal-ensemble.nc.
 """
 from __future__ import annotations
 
-import os
-import resource
-import subprocess
-import sys
-import tempfile
-import time
-from datetime import datetime, timezone
 from pathlib import Path
 
 import numpy as np
@@ -55,6 +48,7 @@ import yaml
 
 from sweepib import io, load_scene
 from sweepib.study.executors import run_sweep
+from validation.lib.fresh import timed_sweep
 from validation.lib.pages import BENCH, DOCS, ROOT, SWEEP_SCENES, fmt, kept_cube, opening, parts_parser, write_page
 from validation.lib.references import NEUROMECHANICAL_AUTO_600, PERISTALSIS_600
 from validation.lib.runs import SMALL_FLOW, ok_placements, pulses   # SMALL_FLOW: the 5 % are taken of it below
@@ -70,32 +64,9 @@ BUDGET_MIN = 20.0       # the goal: `make sweep-wo` within 20 minutes ...
 BUDGET_ERR = 0.05       # ... with every u_mean within 5 % of the reference
 
 
-def timed(cmd, cwd) -> tuple[float, float]:
-    """Run ``cmd`` in ``cwd``; its wall and CPU seconds (children included). A failure stops the benchmark."""
-    cpu0, t0 = resource.getrusage(resource.RUSAGE_CHILDREN), time.monotonic()
-    run = subprocess.run(cmd, cwd=cwd)
-    wall, cpu1 = time.monotonic() - t0, resource.getrusage(resource.RUSAGE_CHILDREN)
-    if run.returncode != 0:
-        sys.exit(f"goal: {' '.join(cmd)} failed with exit status {run.returncode}")
-    return wall, (cpu1.ru_utime + cpu1.ru_stime) - (cpu0.ru_utime + cpu0.ru_stime)
-
-
 def run(jobs: int) -> None:
     """Clone HEAD, time `make venv` and `make sweep-wo` there, keep the cube with the times."""
-    commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True,
-                            check=True).stdout.strip()
-    load = os.getloadavg()[0]
-    started = datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
-    with tempfile.TemporaryDirectory(prefix="sweepib-goal-") as tmp:
-        clone = Path(tmp) / "sweepib"
-        subprocess.run(["git", "clone", "-q", str(ROOT), str(clone)], check=True)
-        env_wall, _ = timed(["make", "venv"], clone)
-        wall, cpu = timed(["make", "sweep-wo", "PRESET=standard", f"JOBS={jobs}"], clone)
-        cube = io.read(clone / "results" / "wo.nc").load()
-    cube.attrs.update(goal_commit=commit, goal_jobs=jobs, goal_started=started, goal_load_before=round(load, 2),
-                      goal_venv_wall_s=round(env_wall, 1), goal_sweep_wall_s=round(wall, 1),
-                      goal_sweep_cpu_s=round(cpu, 1))
-    io.write(cube, CUBE)
+    timed_sweep("sweep-wo", "standard", jobs, CUBE, "goal")
 
 
 # The finest kept run of each cell's scene as `standard` runs it: {(mechanism, Wo): (where, periods, label, note,

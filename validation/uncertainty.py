@@ -9,13 +9,20 @@ half-width in quadrature) and sets it against the finest run of the same scene
 kept on a finer grid (384 x 240 or 512 x 320, the same 4 periods), allowing
 for that run's own error: it counts as inside when |u_ref - u| <= band +
 |u_ref - u_next| (its difference from the next finer grid kept, 0 where there
-is none). Nothing is run; the page is docs/studies/uncertainty.md.
+is none).
 
-    .venv/bin/python -m validation.uncertainty      (make uncertainty)
+Part ``timing`` runs the preset as a user does: `make sweep-wo
+PRESET=converged` timed from a fresh clone of HEAD (validation.lib.fresh;
+about 90 minutes on both cores: a timing, run it alone), its cube kept as
+results/bench/converged-wo.nc with the times; the page then gives every cell's
+band from that cube and names the cells whose band exceeds 5 % of
+max(|u_mean|, 0.1 U). The page is docs/studies/uncertainty.md.
+
+    .venv/bin/python -m validation.uncertainty [--jobs 2]      (make uncertainty; about 90 min, alone)
+    .venv/bin/python -m validation.uncertainty --analyse-only
 """
 from __future__ import annotations
 
-import argparse
 import math
 from pathlib import Path
 
@@ -27,7 +34,8 @@ from sweepib.scene.presets import convergence
 from sweepib.study.bands import cell_band
 from sweepib.study.planner import expand
 from sweepib.study.sweepfile import load_sweep
-from validation.lib.pages import BENCH, DOCS, ROOT, fmt, opening, write_page
+from validation.lib.fresh import timed_sweep
+from validation.lib.pages import BENCH, DOCS, ROOT, fmt, opening, parts_parser, write_page
 
 HEADLINE = ("The `converged` band holds the finer kept run in 11 of 11 cells where one is kept, but it is wide: "
             "on the 6 cells with all three levels kept (peristalsis and neuromechanical pumping at Wo 2, 4, 8) "
@@ -35,7 +43,8 @@ HEADLINE = ("The `converged` band holds the finer kept run in 11 of 11 cells whe
             "error; 5 of those 6 ladders are oscillatory, so no cell meets the 5 % aim.")
 PAGE = DOCS / "uncertainty.md"
 MARKER = "<!-- uncertainty-tables:end -->"
-COMMAND = ".venv/bin/python -m validation.uncertainty"
+COMMAND = ".venv/bin/python -m validation.uncertainty --analyse-only"
+CUBE = BENCH / "converged-wo.nc"      # `make sweep-wo PRESET=converged` from a fresh clone, with its times
 # what does not change a run's u_mean: how FFTs are planned and threaded, what is written, the monitor
 IGNORED = {"solver": ("fft_planner", "fft_threads"), "outputs": None, "monitor": None}
 
@@ -137,10 +146,9 @@ def page(rows) -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--analyse-only", action="store_true", help="accepted like the other studies' (this one "
-                                                                  "only ever reads the kept cubes)")
-    ap.parse_args(argv)
+    args = parts_parser(__doc__, ("timing",)).parse_args(argv)
+    if not args.analyse_only:
+        timed_sweep("sweep-wo", "converged", args.jobs, CUBE, "converged")
     rows = []
     for cell in cells(kept_runs()):
         b = band(cell)
