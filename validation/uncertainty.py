@@ -36,6 +36,7 @@ from sweepib.study.planner import expand
 from sweepib.study.sweepfile import load_sweep
 from validation.lib.fresh import timed_sweep
 from validation.lib.pages import BENCH, DOCS, ROOT, fmt, opening, parts_parser, write_page
+from validation.lib.runs import SMALL_FLOW
 
 HEADLINE = ("The `converged` band holds the finer kept run in 11 of 11 cells where one is kept, but it is wide: "
             "on the 6 cells with all three levels kept (peristalsis and neuromechanical pumping at Wo 2, 4, 8) "
@@ -45,6 +46,7 @@ PAGE = DOCS / "uncertainty.md"
 MARKER = "<!-- uncertainty-tables:end -->"
 COMMAND = ".venv/bin/python -m validation.uncertainty --analyse-only"
 CUBE = BENCH / "converged-wo.nc"      # `make sweep-wo PRESET=converged` from a fresh clone, with its times
+AIM = 0.05                            # the issue's aim: every band within 5 % of max(|u_mean|, 0.1 U)
 # what does not change a run's u_mean: how FFTs are planned and threaded, what is written, the monitor
 IGNORED = {"solver": ("fft_planner", "fft_threads"), "outputs": None, "monitor": None}
 
@@ -67,6 +69,8 @@ def kept_runs(folder: Path = BENCH) -> dict:
     """(scene key, nx) -> [(u_mean, cube name)] of every ok cell of every kept cube."""
     runs: dict = {}
     for nc in sorted(Path(folder).glob("*.nc")):
+        if nc == CUBE:      # the preset's own sweep: its cells are the bands checked, not references
+            continue
         cube = io.read(nc)
         if "scene" not in cube or "u_mean" not in cube:
             continue
@@ -77,23 +81,33 @@ def kept_runs(folder: Path = BENCH) -> dict:
     return runs
 
 
-def cells(runs: dict) -> list[dict]:
-    """Per cell of the converged Wo sweep: its kept levels, members and finer references."""
+def cells(runs: dict, cube=None) -> list[dict]:
+    """Per cell of the converged Wo sweep: its levels, members and finer references; the levels and
+    members from ``cube`` (the preset's own sweep, :data:`CUBE`) where given, else from the kept runs."""
     jobs = expand(load_sweep(ROOT / "sweeps" / "wo.yaml", "converged"))
     out, coarsest = {}, min(j.scene.grid.nx for j in jobs)
     for job in jobs:
         key, nx = _key(job.scene.to_dict())
-        cell = out.setdefault((job.coords["mechanism"], job.coords["wo"]),
-                              {"mechanism": job.coords["mechanism"], "wo": job.coords["wo"], "levels": {},
-                               "members": {}, "h": {}, "refs": {}})
-        found = runs.get((key, nx))
-        if job.coords["member"] == 0:
-            cell["levels"][nx] = found[0][0] if found else math.nan
+        mech, wo, member = job.coords["mechanism"], job.coords["wo"], job.coords["member"]
+        cell = out.setdefault((mech, wo), {"mechanism": mech, "wo": wo, "levels": {}, "members": {}, "h": {},
+                                           "refs": {}})
+        if cube is not None:
+            at = cube.sel(mechanism=mech, wo=wo)
+            level = at.sel(level=job.coords["level"])
+            u = float(level.u_mean_level) if str(level.status_level.values) == "ok" else math.nan
+            if "member" in at.dims:     # every member the sweep ran, the adaptive rounds' too
+                cell["members"] = {float(m): float(v) for m, v in zip(at.member.values, at.u_mean_member.values)
+                                   if math.isfinite(v)}
+        else:
+            found = runs.get((key, nx))
+            u = found[0][0] if found else math.nan
+            if job.coords["level"] == coarsest:
+                cell["members"][member] = u
+        if member == 0:
+            cell["levels"][nx] = u
             cell["h"][nx] = job.scene.grid.h
             finer = sorted(n for (k, n) in runs if k == key and n > nx)
             cell["refs"].update({n: runs[(key, n)][0] for n in finer})
-        if job.coords["level"] == coarsest:
-            cell["members"][job.coords["member"]] = found[0][0] if found else math.nan
     return list(out.values())
 
 
@@ -119,18 +133,45 @@ def verdict(cell, b) -> dict | None:
             "inside": actual <= b["total"] + own, "ratio": b["total"] / actual if actual > 0 else math.inf}
 
 
-def page(rows) -> str:
+def relative(b) -> float:
+    """The band against the aim's scale, max(|u_mean|, 0.1 U)."""
+    return b["total"] / max(abs(b["u"]), SMALL_FLOW)
+
+
+def timing(cube) -> list[str]:
+    """The sweep's cost, from the times its fresh-clone run kept on the cube."""
+    a = cube.attrs
+    wall, cpu, ok = a["converged_sweep_wall_s"], a["converged_sweep_cpu_s"], int((cube.status == "ok").sum())
+    runs = int((cube.status_level == "ok").sum() + (cube.members_used - (cube.members_used > 0)).sum())
+    return ["## Cost", "",
+            f"`make sweep-wo PRESET=converged` at commit {a['converged_commit'][:7]} in a fresh clone, "
+            f"{a['converged_jobs']} jobs at a time, load average {a['converged_load_before']} before it "
+            f"({a['converged_started']}):", "",
+            "| step | wall | CPU | runs | within 60 min |", "|---|---|---|---|---|",
+            f"| `make venv` | {a['converged_venv_wall_s'] / 60:.1f} min | – | – | – |",
+            f"| `make sweep-wo PRESET=converged` ({ok} of {cube.status.size} cells ok) | {wall / 60:.1f} min | "
+            f"{cpu / 60:.1f} min | {runs} | {'yes' if wall <= 60 * 60 else 'no'} |", ""]
+
+
+def page(rows, cube=None) -> str:
     lines = opening("Error bands of the `converged` preset against the finer runs kept", HEADLINE, COMMAND)
-    lines += ["| mechanism | Wo | u/U at 128, 192, 256 | members at 128 (ε = 0, 1e-10, 2e-10) | ladder | "
-              "u_mean ± band (relative) | grid part | members part | finer kept run | its own error | "
-              "\\|ref − u\\| | inside | band / actual |", "|" + "---|" * 13]
-    n_in = n = 0
+    if cube is not None:
+        lines += timing(cube) + ["## Bands", "",
+                                 "Every cell of that sweep, its levels and members as it ran them "
+                                 f"(`{CUBE.relative_to(ROOT)}`).", ""]
+    lines += ["| mechanism | Wo | u/U at 128, 192, 256 | members at 128 (ε = 0, 1e-10, …) | ladder | "
+              "u_mean ± band | band / max(\|u\|, 0.1 U) | within 5 % | grid part | members part | finer kept run | "
+              "its own error | \|ref − u\| | inside | band / actual |", "|" + "---|" * 15]
+    n_in = n = n_ok = n_band = 0
     for cell, b, v in rows:
         levels = ", ".join(fmt(cell["levels"][k], "{:.3f}") for k in sorted(cell["levels"]))
         members = ", ".join(fmt(cell["members"][k], "{:.3f}") for k in sorted(cell["members"])) \
             if len(cell["members"]) > 1 else "–"
-        rel = b["total"] / abs(b["u"]) if math.isfinite(b["total"]) and b["u"] else math.nan
-        shown = f"{b['u']:.3f} ± {fmt(b['total'])} ({fmt(100 * rel, '{:.0f}')} %)" if math.isfinite(b["u"]) else "–"
+        rel = relative(b) if math.isfinite(b["total"]) else math.nan
+        n_band += math.isfinite(rel)
+        n_ok += bool(rel <= AIM)
+        within = "–" if not math.isfinite(rel) else ("yes" if rel <= AIM else "no")
+        shown = f"{b['u']:.3f} ± {fmt(b['total'])}" if math.isfinite(b["u"]) else "–"
         if v is None:
             tail = "– | – | – | – | –"
         else:
@@ -139,21 +180,25 @@ def page(rows) -> str:
             tail = (f"{v['ref']:.3f} ({v['ref_nx']}, {v['cube']}) | {fmt(v['own'])} | {fmt(v['actual'])} | "
                     f"{'yes' if v['inside'] else 'no'} | {fmt(v['ratio'], '{:.1f}')}")
         lines.append(f"| {cell['mechanism']} | {cell['wo']:g} | {levels} | {members} | {b['kind']} | {shown} | "
-                     f"{fmt(b['grid'])} | {fmt(b['members'])} | {tail} |")
-    lines += ["", f"Inside: {n_in} of {n} cells with a finer run kept. A cell without all three levels kept "
-                  "has no band here (–): the preset runs them; this page only reads what is kept.", ""]
-    return "\n".join(lines) + "\n"
+                     f"{fmt(100 * rel, '{:.1f} %')} | {within} | {fmt(b['grid'])} | {fmt(b['members'])} | {tail} |")
+    lines += ["", f"Inside: {n_in} of {n} cells with a finer run kept. Within 5 %: {n_ok} of {n_band} cells "
+                  "with a band."]
+    if cube is None:
+        lines += ["A cell without all three levels kept has no band here (–): the preset runs them; this "
+                  "table only reads what is kept."]
+    return "\n".join(lines + [""]) + "\n"
 
 
 def main(argv=None) -> int:
     args = parts_parser(__doc__, ("timing",)).parse_args(argv)
     if not args.analyse_only:
         timed_sweep("sweep-wo", "converged", args.jobs, CUBE, "converged")
+    cube = io.read(CUBE) if CUBE.exists() else None
     rows = []
-    for cell in cells(kept_runs()):
+    for cell in cells(kept_runs(), cube):
         b = band(cell)
         rows.append((cell, b, verdict(cell, b)))
-    write_page(PAGE, page(rows), MARKER)
+    write_page(PAGE, page(rows, cube), MARKER)
     print(f"wrote {PAGE}")
     return 0
 
