@@ -160,8 +160,8 @@ def page(rows, cube=None) -> str:
                                  "Every cell of that sweep, its levels and members as it ran them "
                                  f"(`{CUBE.relative_to(ROOT)}`).", ""]
     lines += ["| mechanism | Wo | u/U at 128, 192, 256 | members at 128 (ε = 0, 1e-10, …) | ladder | "
-              "u_mean ± band | band / max(\|u\|, 0.1 U) | within 5 % | grid part | members part | finer kept run | "
-              "its own error | \|ref − u\| | inside | band / actual |", "|" + "---|" * 15]
+              "u_mean ± band | band / max(\\|u\\|, 0.1 U) | within 5 % | grid part | members part | finer kept run | "
+              "its own error | \\|ref − u\\| | inside | band / actual |", "|" + "---|" * 15]
     n_in = n = n_ok = n_band = 0
     for cell, b, v in rows:
         levels = ", ".join(fmt(cell["levels"][k], "{:.3f}") for k in sorted(cell["levels"]))
