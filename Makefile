@@ -137,7 +137,7 @@ bench-goal: $(STAMP)
 	$(BIN)/python -m validation.goal
 
 ## the converged preset: `make sweep-wo PRESET=converged` timed from a fresh clone of HEAD, its error bands against
-## the finer runs kept (about 90 min on both cores: a timing, run it alone; --analyse-only reads what is kept)
+## the finer runs kept (about 50 min on both cores: a timing, run it alone; --analyse-only reads what is kept)
 ## -> docs/studies/uncertainty.md
 uncertainty: $(STAMP)
 	$(BIN)/python -m validation.uncertainty

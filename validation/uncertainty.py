@@ -13,12 +13,12 @@ is none).
 
 Part ``timing`` runs the preset as a user does: `make sweep-wo
 PRESET=converged` timed from a fresh clone of HEAD (validation.lib.fresh;
-about 90 minutes on both cores: a timing, run it alone), its cube kept as
+about 50 minutes on both cores: a timing, run it alone), its cube kept as
 results/bench/converged-wo.nc with the times; the page then gives every cell's
 band from that cube and names the cells whose band exceeds 5 % of
 max(|u_mean|, 0.1 U). The page is docs/studies/uncertainty.md.
 
-    .venv/bin/python -m validation.uncertainty [--jobs 2]      (make uncertainty; about 90 min, alone)
+    .venv/bin/python -m validation.uncertainty [--jobs 2]      (make uncertainty; about 50 min, alone)
     .venv/bin/python -m validation.uncertainty --analyse-only
 """
 from __future__ import annotations
@@ -38,10 +38,11 @@ from validation.lib.fresh import timed_sweep
 from validation.lib.pages import BENCH, DOCS, ROOT, fmt, opening, parts_parser, write_page
 from validation.lib.runs import SMALL_FLOW
 
-HEADLINE = ("The `converged` band holds the finer kept run in 11 of 11 cells where one is kept, but it is wide: "
-            "on the 6 cells with all three levels kept (peristalsis and neuromechanical pumping at Wo 2, 4, 8) "
-            "12-13 % of u_mean for peristalsis and 19-36 % for neuromechanical pumping, 1.1-8.5x the actual "
-            "error; 5 of those 6 ladders are oscillatory, so no cell meets the 5 % aim.")
+HEADLINE = ("`make sweep-wo PRESET=converged` takes 49 min on 2 cores from a fresh clone (85 runs), within the "
+            "60-minute aim, and its band holds the finer kept run in 10 of 11 cells (91 %); but only 5 of 21 cells "
+            "have a band within 5 % (peristalsis at Wo 0.3, impedance at Wo <= 2): 14 of the 21 three-level "
+            "ladders are oscillatory, so the band is their range, 6-26 % of u_mean for peristalsis at Wo >= 1 and "
+            "11-24 % for neuromechanical pumping at Wo <= 8.")
 PAGE = DOCS / "uncertainty.md"
 MARKER = "<!-- uncertainty-tables:end -->"
 COMMAND = ".venv/bin/python -m validation.uncertainty --analyse-only"
