@@ -55,7 +55,7 @@ from validation.lib.runs import SMALL_FLOW, ok_placements, pulses   # SMALL_FLOW
 from validation.wo8_limit import limit_without_beams
 
 # what the kept runs show (the page's headline): restate it when the study is rerun
-HEADLINE = '`make sweep-wo` at `standard` takes 9.2 min on 2 cores from a fresh clone, within the 20 minutes, but only 4 of its 21 cells are within 5 % of their reference.'
+HEADLINE = '`make sweep-wo` at `standard` takes 5.8 min on 2 cores from a fresh clone, within the 20 minutes, but only 4 of its 21 cells are within 5 % of their reference.'
 
 OUT = BENCH
 CUBE = OUT / "goal-wo.nc"

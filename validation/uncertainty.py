@@ -38,11 +38,11 @@ from validation.lib.fresh import timed_sweep
 from validation.lib.pages import BENCH, DOCS, ROOT, fmt, opening, parts_parser, write_page
 from validation.lib.runs import SMALL_FLOW
 
-HEADLINE = ("`make sweep-wo PRESET=converged` takes 49 min on 2 cores from a fresh clone (85 runs), within the "
-            "60-minute aim, and its band holds the finer kept run in 10 of 11 cells (91 %); but only 5 of 21 cells "
-            "have a band within 5 % (peristalsis at Wo 0.3, impedance at Wo <= 2): 14 of the 21 three-level "
-            "ladders are oscillatory, so the band is their range, 6-26 % of u_mean for peristalsis at Wo >= 1 and "
-            "11-24 % for neuromechanical pumping at Wo <= 8.")
+HEADLINE = ("`make sweep-wo PRESET=converged` takes 49 min on 2 cores from a fresh clone (85 runs, 8.5x "
+            "`standard` on the same machine), within the 60-minute aim, and its band holds the finer kept run in "
+            "10 of 11 cells (91 %); but only 5 of 21 cells have a band within 5 % (peristalsis at Wo 0.3, "
+            "impedance at Wo <= 2): 14 of the 21 three-level ladders are oscillatory, so the band is their range, "
+            "6-26 % of u_mean for peristalsis at Wo >= 1 and 11-24 % for neuromechanical pumping at Wo <= 8.")
 PAGE = DOCS / "uncertainty.md"
 MARKER = "<!-- uncertainty-tables:end -->"
 COMMAND = ".venv/bin/python -m validation.uncertainty --analyse-only"

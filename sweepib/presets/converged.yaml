@@ -11,8 +11,8 @@
 # members' scatter (a 1e-10 perturbation spreads a 4-period mean of
 # neuromechanical pumping by 12-20 % on 128 x 80 and 2.1-4.5 % on 256 x 160 at
 # Wo >= 2, docs/studies/goal.md, so the coarse members bound the fine run's scatter).
-# Cost: `make sweep-wo` runs 85 jobs in 49 min on 2 cores from a fresh clone, 5.3x `standard`
-# (docs/studies/uncertainty.md, "Cost").
+# Cost: `make sweep-wo` runs 85 jobs in 49 min on 2 cores from a fresh clone, 8.5x `standard`
+# on the same machine (docs/studies/uncertainty.md, "Cost").
 # The box settings are `standard`'s (docs/studies/performance.md, docs/studies/skips.md).
 grid.ly: 3.125e-4
 time.periods: 4

@@ -1,6 +1,6 @@
 # Preset "standard": the default of `make sweep-wo` / `make sweep-freq`
 # (128 x 80 cells, h = 3.9e-6 m: 9 cells across the tube; 4 periods).
-# Cost: `make sweep-wo` 9.2 min on 2 cores from a fresh clone (docs/studies/goal.md).
+# Cost: `make sweep-wo` 5.8 min on 2 cores from a fresh clone (docs/studies/goal.md).
 # Box cropped to 5e-4 x 3.125e-4 m around the loop (same h): 1.15-1.6x faster
 # per step (docs/studies/performance.md) at |du_mean| <= 1.5 % (docs/studies/skips.md).
 # The delta coupling (peristalsis, impedance) takes Roma et al.'s 3-point
