@@ -192,7 +192,7 @@ def page(rows, cube=None) -> str:
 
 def main(argv=None) -> int:
     args = parts_parser(__doc__, ("timing",)).parse_args(argv)
-    if not args.analyse_only:
+    if not args.analyse_only and "timing" in args.parts:
         timed_sweep("sweep-wo", "converged", args.jobs, CUBE, "converged")
     cube = io.read(CUBE) if CUBE.exists() else None
     rows = []
