@@ -1,11 +1,14 @@
-"""What an implicit treatment of the tethers alone would buy: the explicit step
-law's terms (sweepib.core.timestep) per force family, for the `standard`
-scenes of `make sweep-wo` at Wo = 1 on the preset's box at several grids.
+"""What an implicit treatment of the linear forces would buy: the explicit step
+law's terms (sweepib.core.timestep) per force family, for the scenes of `make
+sweep-wo` at Wo = 1, on `standard`'s box at several grids and on `paper`'s.
 
-The step with every term is `dt: auto`'s; without the tethers' term it is the
-step the walls' springs and beams and the muscles allow (capped by the flow's
-CFL cap), which is what the tethered points would allow if they were coupled
-implicitly and everything else stayed explicit. Nothing is run.
+The step with every term is `dt: auto`'s. Without the tethers' term it is the
+step the walls' springs and beams and the muscles allow; without the tethers'
+and the beams' terms, the step the springs and muscles allow. Tethers and
+beams are the forces linear in the positions with a constant stiffness (the
+beams bend about a fixed rest curvature), so those are the steps an implicit
+solve of the tethers alone, or of both, would allow with the rest explicit
+(capped by the flow's CFL cap). Nothing is run.
 
     .venv/bin/python -m validation.implicit.bounds
 """
@@ -17,27 +20,33 @@ from sweepib.study.planner import expand
 from sweepib.study.sweepfile import load_sweep
 from validation.lib.pages import ROOT
 
-GRIDS = ((128, 80), (192, 120), (256, 160), (384, 240), (512, 320))
+GRIDS = (("standard", 128, 80), ("standard", 192, 120), ("standard", 256, 160), ("standard", 384, 240),
+         ("standard", 512, 320), ("paper", 600, 600))
 
 
-def without_tethers(scene) -> tuple[float, float]:
-    """(dt: auto, the step the law allows without the tethers' term), s."""
+def free_dt(scene, implicit=("target",)) -> tuple[float, float]:
+    """(dt: auto, the step the law allows without the terms of the forces named in ``implicit``), s."""
     m = Model(scene)
-    no_tethers = [f for f in m.forces if f.step_bound(m.step_law)[0] != "tether"]
-    dt = scene.time.dt_safety * stable_dt(scene.fluid.rho, m.grid.h, effective_stiffness(no_tethers, m.step_law))
+    explicit = [f for f in m.forces if f.name not in implicit]
+    dt = scene.time.dt_safety * stable_dt(scene.fluid.rho, m.grid.h, effective_stiffness(explicit, m.step_law))
     return m.dt, min(dt, 0.05 * m.grid.h / scene.U)
 
 
 def main() -> int:
-    jobs = [j for j in expand(load_sweep(ROOT / "sweeps" / "wo.yaml", "standard")) if j.coords["wo"] == 1.0]
-    print("| grid | " + " | ".join(j.coords["mechanism"] for j in jobs) + " |")
-    print("|---" * (len(jobs) + 1) + "|")
-    for nx, ny in GRIDS:
+    rows = {}
+    for preset, nx, ny in GRIDS:
+        jobs = [j for j in expand(load_sweep(ROOT / "sweeps" / "wo.yaml", preset)) if j.coords["wo"] == 1.0]
         cells = []
         for j in jobs:
-            auto, free = without_tethers(j.scene.replace(**{"grid.nx": nx, "grid.ny": ny}))
-            cells.append(f"{auto:.3g} → {free:.3g} s ({free / auto:.1f}x)")
-        print(f"| {nx} x {ny} | " + " | ".join(cells) + " |")
+            sc = j.scene.replace(**{"grid.nx": nx, "grid.ny": ny})
+            auto, tethers = free_dt(sc)
+            _, linear = free_dt(sc, ("target", "beam"))
+            cells.append(f"{auto:.3g}: {tethers / auto:.1f}x, {linear / auto:.1f}x")
+        rows[f"{nx} x {ny} ({preset})"] = cells
+    print("| grid | " + " | ".join(j.coords["mechanism"] for j in jobs) + " |")
+    print("|---" * (len(jobs) + 1) + "|")
+    for grid, cells in rows.items():
+        print(f"| {grid} | " + " | ".join(cells) + " |")
     return 0
 
 

@@ -25,7 +25,7 @@ import numpy as np
 from sweepib.core.forces import TargetForce
 from sweepib.core.model import Model
 from validation.implicit import implicit as im
-from validation.implicit.bounds import without_tethers
+from validation.implicit.bounds import free_dt
 from validation.implicit.measure import compare, run, save, scene_for
 
 
@@ -74,7 +74,7 @@ def main(argv=None) -> int:
     ap.add_argument("--atol_h", type=float, default=1e-7)
     a = ap.parse_args(argv)
     sc = scene_for(a.mech, a.nx, a.ny)
-    auto, free = without_tethers(sc)
+    auto, free = free_dt(sc)
     ref = run(Model(sc), a.periods)
     m = TetherModel(sc, a.fraction * free, a.atol_h)
     try:
