@@ -100,19 +100,23 @@ def effective_stiffness(forces, law: StepLaw) -> float:
     return max(wall, law.weights["tether"] * (tether + muscle))
 
 
+def auto_dt_max(scene, k_eff: float) -> float:
+    """The largest step ``time.dt: auto`` allows, s: ``time.dt_safety`` times
+    :func:`stable_dt` of the effective stiffness ``k_eff``, capped so that a
+    flow of 10 U stays below CFL 0.5."""
+    h = scene.grid.h
+    return min(scene.time.dt_safety * stable_dt(scene.fluid.rho, h, k_eff), 0.05 * h / scene.U)
+
+
 def choose_dt(scene, k_eff: float) -> tuple[float, int]:
     """Time step and steps per output sample.
 
     The step divides the output interval exactly. With ``time.dt: auto`` it
-    is ``time.dt_safety`` times :func:`stable_dt` of
-    :func:`effective_stiffness`, capped so that a flow of 10 U stays below
-    CFL 0.5.
+    is at most :func:`auto_dt_max` of :func:`effective_stiffness`.
     """
     sample = scene.period / scene.outputs.samples_per_period
     if scene.time.dt == "auto":
-        h = scene.grid.h
-        dt_max = scene.time.dt_safety * stable_dt(scene.fluid.rho, h, k_eff)
-        dt_max = min(dt_max, 0.05 * h / scene.U)
+        dt_max = auto_dt_max(scene, k_eff)
     else:
         dt_max = float(scene.time.dt)
     n = max(1, math.ceil(sample / dt_max * (1 - 1e-12)))

@@ -15,7 +15,7 @@ solve of the tethers alone, or of both, would allow with the rest explicit
 from __future__ import annotations
 
 from sweepib.core.model import Model
-from sweepib.core.timestep import effective_stiffness, stable_dt
+from sweepib.core.timestep import auto_dt_max, effective_stiffness
 from sweepib.study.planner import expand
 from sweepib.study.sweepfile import load_sweep
 from validation.lib.pages import ROOT
@@ -28,8 +28,7 @@ def free_dt(scene, implicit=("target",)) -> tuple[float, float]:
     """(dt: auto, the step the law allows without the terms of the forces named in ``implicit``), s."""
     m = Model(scene)
     explicit = [f for f in m.forces if f.name not in implicit]
-    dt = scene.time.dt_safety * stable_dt(scene.fluid.rho, m.grid.h, effective_stiffness(explicit, m.step_law))
-    return m.dt, min(dt, 0.05 * m.grid.h / scene.U)
+    return m.dt, auto_dt_max(scene, effective_stiffness(explicit, m.step_law))
 
 
 def main() -> int:
