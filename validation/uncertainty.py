@@ -90,20 +90,21 @@ def cells(runs: dict, cube=None) -> list[dict]:
     for job in jobs:
         key, nx = _key(job.scene.to_dict())
         mech, wo, member = job.coords["mechanism"], job.coords["wo"], job.coords["member"]
-        cell = out.setdefault((mech, wo), {"mechanism": mech, "wo": wo, "levels": {}, "members": {}, "h": {},
-                                           "refs": {}})
-        if cube is not None:
-            at = cube.sel(mechanism=mech, wo=wo)
-            level = at.sel(level=job.coords["level"])
-            u = float(level.u_mean_level) if str(level.status_level.values) == "ok" else math.nan
-            if "member" in at.dims:     # every member the sweep ran, the adaptive rounds' too
-                cell["members"] = {float(m): float(v) for m, v in zip(at.member.values, at.u_mean_member.values)
-                                   if math.isfinite(v)}
-        else:
+        if (mech, wo) not in out:
+            out[(mech, wo)] = {"mechanism": mech, "wo": wo, "levels": {}, "members": {}, "h": {}, "refs": {}}
+            if cube is not None and "member" in cube.dims:   # every member the sweep ran, the adaptive rounds' too
+                at = cube.sel(mechanism=mech, wo=wo)
+                out[(mech, wo)]["members"] = {float(m): float(v) for m, v in
+                                              zip(at.member.values, at.u_mean_member.values) if math.isfinite(v)}
+        cell = out[(mech, wo)]
+        if cube is None:
             found = runs.get((key, nx))
             u = found[0][0] if found else math.nan
             if job.coords["level"] == coarsest:
                 cell["members"][member] = u
+        elif member == 0:
+            level = cube.sel(mechanism=mech, wo=wo, level=job.coords["level"])
+            u = float(level.u_mean_level) if str(level.status_level.values) == "ok" else math.nan
         if member == 0:
             cell["levels"][nx] = u
             cell["h"][nx] = job.scene.grid.h
