@@ -296,9 +296,10 @@ class ImplicitModel(Model):
     ``precond(model) -> object with .setup(step) and .solve(res)`` or None."""
 
     def __init__(self, scene, dt=None, factor=None, theta=0.5, rtol=1e-3, atol=0.0, precond=None,
-                 maxiter=1000, predictor="prev", scheme="abcn"):
+                 maxiter=1000, predictor="prev", scheme="abcn", split=None):
         super().__init__(scene)
         self.predictor, self.ischeme = predictor, scheme
+        self.split = split          # None, or (kind, iterations): the local split step (LocalPrecond), see _split_solve
         self._u_prev = None
         sample = scene.period / scene.outputs.samples_per_period
         target = dt if dt is not None else factor * self.dt
@@ -413,7 +414,7 @@ class ImplicitModel(Model):
         fl.full_step(dt, self._force_half)
         U1 = self._velocity_at(self._at_half, fl.u, self.U)
         r = (0.5 * dt * (0.5 * (Un + U1) - Up)).ravel()
-        x = self._solve(r)
+        x = self._split_solve(r, Xp) if self.split else self._solve(r)
         self.F[...] = self._Fp - self._apply_A(x).reshape(-1, 2)
         fl.u[...] = u_n
         if psi_n is not None:
@@ -425,6 +426,43 @@ class ImplicitModel(Model):
         self.U_half *= 0.5
         self._u_prev[...] = u_n
         self.X += np.multiply(self.U_half, dt, out=self._dX)
+
+    def _split_solve(self, r, Xp):
+        """The split step: x from the local model, (I + c M_loc A) x = r - c (M - M_loc) Fp, i.e. the force
+        made implicit against the projection-free mobility M_loc of LocalPrecond while the structure moves
+        with the true response; then ``iterations`` corrections toward B x = r of kind "richardson"
+        (x += Q (r - B x): each mode moves monotonically from the local answer toward the implicit one),
+        "cg" (PCG from the local answer) or "chebyshev" (on Q B's interval (0.02, 1])."""
+        kind, iterations = self.split
+        t0 = time.perf_counter()
+        self.stiff.update(Xp)
+        self.pre.setup(self)
+        c = 0.5 * self.dt
+        MF = self.mob.apply(self._at_half, self._Fp, np.empty_like(self._Fp)).ravel()
+        x = self.pre.solve(r + c * (self.pre.Mt @ self._Fp.ravel() - MF))
+        B = lambda v: self._apply_B(v, self._apply_A(v))
+        if kind == "richardson":
+            for _ in range(iterations):
+                x += self.pre.solve(r - B(x))
+        elif kind == "cg" and iterations:
+            x, _, _ = pcg_A(self._apply_B, self._apply_A, r, self.pre.solve, 0.0, 0.0, iterations, x0=x)
+        elif kind == "chebyshev":
+            a, b = 0.02, 1.0
+            d, cc = 0.5 * (b + a), 0.5 * (b - a)
+            res = r - B(x)
+            for i in range(iterations):
+                z = self.pre.solve(res)
+                if i == 0:
+                    pdir, alpha = z, 1.0 / d
+                else:
+                    beta = 0.5 * (cc * alpha) ** 2 if i == 1 else (0.5 * cc * alpha) ** 2
+                    alpha = 1.0 / (d - beta / alpha)
+                    pdir = z + beta * pdir
+                x = x + alpha * pdir
+                res = res - alpha * B(pdir)
+        self.iters.append(iterations)
+        self.t_solve += time.perf_counter() - t0
+        return x
 
     def stats(self):
         it = np.array(self.iters) if self.iters else np.zeros(1)
@@ -592,7 +630,9 @@ class WindowPrecond:
         g = model.grid
         self.win = _tri_window(g.ny, g.nx, R)
         self.G = G * self.win
+        self.w = model.mob.w
         self.R, self.every, self.k, self.lu = R, every, 0, None
+        self.df, self.beta = (model.coupling.name == "divergence_free"), 0.0
         self.t_build = 0.0
         self.nnz = 0
 
@@ -605,10 +645,10 @@ class WindowPrecond:
         n = len(X)
         pairs = np.vstack([pr, np.column_stack([np.arange(n), np.arange(n)])]).astype(np.int64)
         B = np.empty((len(pairs), 2, 2))
-        if (model.coupling.name == "divergence_free"):
+        if self.df:
             _near_df(pairs, st.I, st.W, st.D, self.G, model.structure.ds / h ** 4, B)
         else:
-            _near_delta(pairs, st.I, st.W, self.G, model.mob.w, B)
+            _near_delta(pairs, st.I, st.W, self.G, self.w, B)
         p, q = pairs[:, 0], pairs[:, 1]
         off = p != q
         rows, cols, vals = [], [], []
@@ -626,6 +666,9 @@ class WindowPrecond:
         if self.lu is None or self.k % self.every == 0:
             t0 = time.perf_counter()
             Mt = self.matrix(model, model.X_half, model._at_half)
+            if self.beta:
+                Mt = Mt + self.beta * Mt.diagonal().mean() * sp.identity(Mt.shape[0], format="csr")
+            self.Mt = Mt
             A = model.stiff.matrix()
             c = model.theta * model.dt
             K = (sp.identity(A.shape[0], format="csc") + c * (Mt @ A)).tocsc()
@@ -763,10 +806,11 @@ class SchurPrecond:
     apply: t = G1 s_R; z_H = S^-1 (s_H - c M_HR k t); z_R = t - c G1 M_RH A_HH z_H, with G1 = (I + c M_RR k)^-1
     stored dense (the R block's mobility changes by ~0.5 % as the rigid walls drift; the heart's by 40 %)."""
 
-    def __init__(self, model, refresh=1, dtype=np.float32):
+    def __init__(self, model, refresh=1, dtype=np.float32, max_it=0):
         import scipy.linalg as sl
         t0 = time.perf_counter()
         self.refresh, self.k, self.lu = refresh, 0, None
+        self.max_it, self.n_build = max_it, 0      # max_it > 0: also refresh when the last solve took more
         self.dtype = dtype
         n = model.structure.n
         elastic = np.zeros(n, bool)
@@ -808,8 +852,10 @@ class SchurPrecond:
 
     def setup(self, model):
         import scipy.linalg as sl
-        if self.lu is None or self.k % self.refresh == 0:
+        stale = self.max_it and model.iters and model.iters[-1] > self.max_it
+        if self.lu is None or (self.refresh and self.k % self.refresh == 0) or stale:
             t0 = time.perf_counter()
+            self.n_build += 1
             MHH = _dense_mobility(model, model._at_half, self.G, self.H, self.H)
             A = model.stiff.matrix()
             self.AHH = A[self.Hv][:, self.Hv].tocsr()
@@ -828,3 +874,112 @@ class SchurPrecond:
         z[self.Hv] = zH
         z[self.Rv] = t - self.P1 @ (self.AHH @ zH).astype(dt_)
         return z
+
+
+# ---------------------------------------------------------------------------
+# local preconditioner: the stage's mobility without its projection and viscosity
+# ---------------------------------------------------------------------------
+
+class LocalPrecond(WindowPrecond):
+    """Q = (I + c M_loc A)^-1, M_loc = J S / gamma: the stage's response with the projection and the
+    viscous term dropped. Under the delta coupling (gamma - mu L)^-1 P <= 1 / gamma, so M <= M_loc in the
+    quadratic form and Q B's eigenvalues lie in (0, 1]; the small end is set by how much the projection
+    cancels (the walls' normal modes), not by the step. M_loc is sparse (points whose kernels overlap: the
+    window's pair search with R = 0); ``beta`` adds beta x its mean diagonal to it."""
+
+    def __init__(self, model, every=1, beta=0.0):
+        g = model.grid
+        self.G = np.zeros((2, 2, g.ny, g.nx))
+        self.G[0, 0, 0, 0] = self.G[1, 1, 0, 0] = 1.0 / model.mob.gamma
+        self.w = model.structure.ds / g.h ** 2
+        self.R, self.every, self.k, self.lu = 0.0, every, 0, None
+        self.df, self.beta = False, beta
+        self.t_build = 0.0
+        self.nnz = 0
+
+
+# ---------------------------------------------------------------------------
+# band model: the local mobility less the gradients of potentials on a band around the points
+# ---------------------------------------------------------------------------
+
+def spread_matrix(model, st):
+    """W2 (2N, 2n): the spread onto the grid (component-major) of forces at the points (interleaved), kernel
+    weights only; and its scalar block Ws (N, n)."""
+    import scipy.sparse as sp
+    g = model.grid
+    N, n = g.nx * g.ny, model.structure.n
+    rows, cols, vals = [], [], []
+    for bx in range(4):
+        for by in range(4):
+            v = st.W[:, bx] * st.W[:, 4 + by]
+            keep = v != 0
+            rows.append((st.I[:, 4 + by] * g.nx + st.I[:, bx])[keep])
+            cols.append(np.flatnonzero(keep))
+            vals.append(v[keep])
+    Ws = sp.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(N, n)).tocsr()
+    perm = np.concatenate([2 * np.arange(n), 2 * np.arange(n) + 1])        # column a n + p -> 2 p + a
+    P = sp.coo_matrix((np.ones(2 * n), (np.arange(2 * n), perm)), shape=(2 * n, 2 * n)).tocsr()
+    return (sp.block_diag((Ws, Ws)).tocsr() @ P).tocsr(), Ws
+
+
+def band_gradient(grid, Ws, R):
+    """G (2N, nb): the central-difference gradient of potentials on the band (the nodes within R cells of a node
+    the points spread to; zero outside), as grid velocity fields."""
+    import scipy.sparse as sp
+    nx, ny, N, h = grid.nx, grid.ny, grid.nx * grid.ny, grid.h
+    mask = (np.asarray(abs(Ws).sum(axis=1)).ravel() > 0).reshape(ny, nx)
+    band = mask.copy()
+    for dj in range(-R, R + 1):
+        for di in range(-R, R + 1):
+            band |= np.roll(np.roll(mask, dj, 0), di, 1)
+    idx = np.flatnonzero(band.ravel())
+    j, i = np.divmod(idx, nx)
+    k = np.arange(len(idx))
+    rows = [j * nx + (i - 1) % nx, j * nx + (i + 1) % nx, N + ((j - 1) % ny) * nx + i, N + ((j + 1) % ny) * nx + i]
+    vals = [np.full(len(idx), s / (2 * h)) for s in (1.0, -1.0, 1.0, -1.0)]
+    return sp.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.tile(k, 4))),
+                         shape=(2 * N, len(idx))).tocsr()
+
+
+class BandPrecond:
+    """Q = (I + c M~ A)^-1 with M~ = s W^T (I - theta Q~) W, s = ds / (h^2 gamma): the local mobility less Q~, the
+    orthogonal projection on the gradients G phi of potentials phi on a band of R cells around the points.
+    Q~'s range lies (nearly: G is a central difference, not the spectral gradient) in that of the projection's
+    complement, so M <= M~ <= M_loc still holds (checked by validation.implicit.local's bound), while the
+    walls' normal modes, whose spread force is such a gradient, are no longer taken as free to move. Solved by
+    one sparse LU of the augmented system [[I + c M_loc A, -c theta s C], [C^T A, -N]] (C = W^T G, N = G^T G),
+    rebuilt every ``every`` steps. Delta coupling only."""
+
+    def __init__(self, model, R=4, theta=1.0, every=1):
+        self.R, self.theta, self.every, self.k, self.lu = R, theta, every, 0, None
+        self.s = model.structure.ds / model.grid.h ** 2 / model.mob.gamma
+        self.t_build = 0.0
+
+    def model_matrices(self, model, st):
+        import scipy.sparse as sp
+        import scipy.sparse.linalg as spl
+        W2, Ws = spread_matrix(model, st)
+        G = band_gradient(model.grid, Ws, self.R)
+        Nn = (G.T @ G).tocsc()
+        Nn = Nn + 1e-8 * Nn.diagonal().mean() * sp.identity(Nn.shape[0], format="csc")
+        return (self.s * (W2.T @ W2)).tocsr(), (W2.T @ G).tocsr(), Nn, spl.splu(Nn)
+
+    def setup(self, model):
+        import scipy.sparse as sp
+        import scipy.sparse.linalg as spl
+        if self.lu is None or self.k % self.every == 0:
+            t0 = time.perf_counter()
+            Mloc, C, Nn, Nlu = self.model_matrices(model, model._at_half)
+            A = model.stiff.matrix()
+            c = model.theta * model.dt
+            n2 = A.shape[0]
+            ts = self.theta * self.s
+            K = sp.bmat([[sp.identity(n2) + c * (Mloc @ A), -c * ts * C], [C.T @ A, -Nn]]).tocsc()
+            self.lu = spl.splu(K, permc_spec="COLAMD")
+            self.n2, self.nb = n2, Nn.shape[0]
+            self.Mt = spl.LinearOperator((n2, n2), matvec=lambda v: Mloc @ v - ts * (C @ Nlu.solve(C.T @ v)))
+            self.t_build += time.perf_counter() - t0
+        self.k += 1
+
+    def solve(self, res):
+        return self.lu.solve(np.concatenate([res, np.zeros(self.nb)]))[:self.n2]

@@ -12,6 +12,7 @@ t0 = float(sys.argv[5]) if len(sys.argv) > 5 else 0.15
 atol_h = float(sys.argv[6]) if len(sys.argv) > 6 else 1e-7
 block = float(sys.argv[7]) if len(sys.argv) > 7 else 0.01      # timed block length, periods
 pre_refresh = int(sys.argv[8]) if len(sys.argv) > 8 else 0       # > 0: SchurPrecond refreshed every that many steps
+max_it = int(sys.argv[9]) if len(sys.argv) > 9 else 0           # > 0: also refreshed whenever the last solve took more iterations
 from validation.implicit.implicit import SchurPrecond
 sc = scene_for(mech, nx, ny)
 T = sc.period
@@ -20,7 +21,7 @@ while e.t < t0 * T: e.step()
 ims = {}
 for f in factors:
     m = ImplicitModel(sc, factor=f, rtol=0.0, maxiter=3000,
-                      precond=(lambda mm: SchurPrecond(mm, refresh=pre_refresh)) if pre_refresh else None)
+                      precond=(lambda mm: SchurPrecond(mm, refresh=pre_refresh, max_it=max_it)) if pre_refresh else None)
     m.atol = atol_h * sc.grid.h * np.sqrt(2 * m.structure.n)
     while m.t < t0 * T: m.step()
     ims[f] = m
