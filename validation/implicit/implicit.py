@@ -630,9 +630,7 @@ class WindowPrecond:
         g = model.grid
         self.win = _tri_window(g.ny, g.nx, R)
         self.G = G * self.win
-        self.w = model.mob.w
         self.R, self.every, self.k, self.lu = R, every, 0, None
-        self.df, self.beta = (model.coupling.name == "divergence_free"), 0.0
         self.t_build = 0.0
         self.nnz = 0
 
@@ -645,10 +643,10 @@ class WindowPrecond:
         n = len(X)
         pairs = np.vstack([pr, np.column_stack([np.arange(n), np.arange(n)])]).astype(np.int64)
         B = np.empty((len(pairs), 2, 2))
-        if self.df:
+        if (model.coupling.name == "divergence_free"):
             _near_df(pairs, st.I, st.W, st.D, self.G, model.structure.ds / h ** 4, B)
         else:
-            _near_delta(pairs, st.I, st.W, self.G, self.w, B)
+            _near_delta(pairs, st.I, st.W, self.G, model.mob.w, B)
         p, q = pairs[:, 0], pairs[:, 1]
         off = p != q
         rows, cols, vals = [], [], []
@@ -666,9 +664,6 @@ class WindowPrecond:
         if self.lu is None or self.k % self.every == 0:
             t0 = time.perf_counter()
             Mt = self.matrix(model, model.X_half, model._at_half)
-            if self.beta:
-                Mt = Mt + self.beta * Mt.diagonal().mean() * sp.identity(Mt.shape[0], format="csr")
-            self.Mt = Mt
             A = model.stiff.matrix()
             c = model.theta * model.dt
             K = (sp.identity(A.shape[0], format="csc") + c * (Mt @ A)).tocsc()
@@ -880,28 +875,6 @@ class SchurPrecond:
 # local preconditioner: the stage's mobility without its projection and viscosity
 # ---------------------------------------------------------------------------
 
-class LocalPrecond(WindowPrecond):
-    """Q = (I + c M_loc A)^-1, M_loc = J S / gamma: the stage's response with the projection and the
-    viscous term dropped. Under the delta coupling (gamma - mu L)^-1 P <= 1 / gamma, so M <= M_loc in the
-    quadratic form and Q B's eigenvalues lie in (0, 1]; the small end is set by how much the projection
-    cancels (the walls' normal modes), not by the step. M_loc is sparse (points whose kernels overlap: the
-    window's pair search with R = 0); ``beta`` adds beta x its mean diagonal to it."""
-
-    def __init__(self, model, every=1, beta=0.0):
-        g = model.grid
-        self.G = np.zeros((2, 2, g.ny, g.nx))
-        self.G[0, 0, 0, 0] = self.G[1, 1, 0, 0] = 1.0 / model.mob.gamma
-        self.w = model.structure.ds / g.h ** 2
-        self.R, self.every, self.k, self.lu = 0.0, every, 0, None
-        self.df, self.beta = False, beta
-        self.t_build = 0.0
-        self.nnz = 0
-
-
-# ---------------------------------------------------------------------------
-# band model: the local mobility less the gradients of potentials on a band around the points
-# ---------------------------------------------------------------------------
-
 def spread_matrix(model, st):
     """W2 (2N, 2n): the spread onto the grid (component-major) of forces at the points (interleaved), kernel
     weights only; and its scalar block Ws (N, n)."""
@@ -921,6 +894,41 @@ def spread_matrix(model, st):
     P = sp.coo_matrix((np.ones(2 * n), (np.arange(2 * n), perm)), shape=(2 * n, 2 * n)).tocsr()
     return (sp.block_diag((Ws, Ws)).tocsr() @ P).tocsr(), Ws
 
+
+class LocalPrecond:
+    """Q = (I + c M_loc A)^-1, M_loc = s W^T W (s = ds / (h^2 gamma), W the spread matrix): the stage's response
+    with the projection and the viscous term dropped. Under the delta coupling (gamma - mu L)^-1 P <= 1 / gamma,
+    so M <= M_loc in the quadratic form and Q B's eigenvalues lie in (0, 1]; the small end is set by how much
+    the projection cancels (the walls' normal modes), not by the step. Sparse LU (points whose kernels
+    overlap), rebuilt every ``every`` steps; ``beta`` adds beta x its mean diagonal to M_loc."""
+
+    def __init__(self, model, every=1, beta=0.0):
+        self.s = model.structure.ds / model.grid.h ** 2 / model.mob.gamma
+        self.every, self.beta, self.k, self.lu = every, beta, 0, None
+        self.t_build = 0.0
+
+    def setup(self, model):
+        import scipy.sparse as sp
+        import scipy.sparse.linalg as spl
+        if self.lu is None or self.k % self.every == 0:
+            t0 = time.perf_counter()
+            W2, _ = spread_matrix(model, model._at_half)
+            Mt = (self.s * (W2.T @ W2)).tocsr()
+            if self.beta:
+                Mt = Mt + self.beta * Mt.diagonal().mean() * sp.identity(Mt.shape[0], format="csr")
+            self.Mt = Mt
+            K = (sp.identity(Mt.shape[0], format="csc") + model.theta * model.dt * (Mt @ model.stiff.matrix())).tocsc()
+            self.lu = spl.splu(K, permc_spec="COLAMD")
+            self.t_build += time.perf_counter() - t0
+        self.k += 1
+
+    def solve(self, res):
+        return self.lu.solve(res)
+
+
+# ---------------------------------------------------------------------------
+# band model: the local mobility less the gradients of potentials on a band around the points
+# ---------------------------------------------------------------------------
 
 def band_gradient(grid, Ws, R):
     """G (2N, nb): the central-difference gradient of potentials on the band (the nodes within R cells of a node
