@@ -12,11 +12,13 @@ modes are.
 from __future__ import annotations
 
 import sys
+import time
 
 import numpy as np
 import scipy.linalg as sl
 
 from sweepib.core.forces import SpringForce
+from sweepib.core.model import Model
 from validation.implicit import implicit as im
 from validation.implicit.measure import scene_for
 
@@ -24,6 +26,14 @@ from validation.implicit.measure import scene_for
 def model_for(mech, nx, ny, factor, **over):
     sc = scene_for(mech, nx, ny, **over)
     return im.ImplicitModel(sc, factor=factor, precond=lambda mm: im.LocalPrecond(mm), split=("richardson", 5))
+
+
+def timed(f, repeat=20):
+    f()
+    t = time.perf_counter()
+    for _ in range(repeat):
+        f()
+    return (time.perf_counter() - t) / repeat
 
 
 def dense(apply, n2):
@@ -131,6 +141,15 @@ def main(argv):
     bp = im.BandPrecond(m, 4, 1.0)
     bp.setup(m)
     count(bp.solve, "Q (band model R 4, theta 1)")
+    explicit = Model(sc)
+    for _ in range(20):
+        explicit.step()
+    F = np.random.default_rng(0).standard_normal((m.structure.n, 2))
+    cost = {name: timed(f) for name, f in (
+        ("explicit step", explicit.step), ("mobility apply", lambda: m.mob.apply(m._at_half, F, np.empty_like(F))),
+        ("band factor solve", lambda: bp.solve(r)), ("band factor build", lambda: im.BandPrecond(m, 4, 1.0).setup(m)))}
+    print("  cost in explicit steps: " + ", ".join(f"{k} {v / cost['explicit step']:.3g}" for k, v in cost.items()
+                                                   if k != "explicit step"))
     for K in (8, 32):
         Phi = fourier_space(m, m.X_half, K)
         count(two_level(m, Phi, False), f"Q + wall modes 0..{K} ({Phi.shape[1]} vectors), additive")
@@ -160,6 +179,12 @@ def main(argv):
         e2 = (v * v).sum(1)
         print(f"  Q B mode {k}: eigenvalue {ev[k]:.4f}, on the heart {e2[heart].sum() / e2.sum():.2f}, normal "
               f"{((v * nrm).sum(1) ** 2).sum() / e2.sum():.2f}, spread over {e2.sum() ** 2 / (e2 ** 2).sum():.0f} points")
+    built = m.step_count
+    for later in (20, 100):           # the band factor built above, as a preconditioner for a later step's system
+        while m.step_count < built + later:
+            m.step()
+        r = caught["r"]
+        count(bp.solve, f"Q (band model) built {later} steps before")
 
 
 if __name__ == "__main__":
