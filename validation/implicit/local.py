@@ -1,13 +1,16 @@
-"""The projection-free local mobility M_loc = J S / gamma as a preconditioner (docs/studies/implicit.md).
+"""The projection-free local mobility M_loc = J S / gamma, and the band model, as preconditioners
+(docs/studies/implicit.md).
 
     python -m validation.implicit.local [MECH NX NY FACTOR T]     (default: peristalsis 128 80 50 0.13)
 
-Prints (1) the largest generalized eigenvalue of (M, M~) at rest, M~ = M_loc under the delta and the
-divergence-free coupling and M~ the band model (BandPrecond) under the delta coupling (M <= M~ needs it <= 1); (2) at the step reached at t/T = T (the run getting there uses the split
-step with 5 Richardson corrections), the CG iterations to an rms residual of 1e-5 ... 1e-8 h without a
-preconditioner, with Q = (I + c M_loc A)^-1, and with Q plus a Galerkin coarse space of smooth wall modes
-(additive, or hybrid: coarse, Q, coarse again); (3) the spectrum of Q B, Q from M_loc and from the band models, and what the local model's smallest
-modes are.
+Prints (1) the largest generalized eigenvalue of (M, M~) at rest (M <= M~ needs it <= 1), for M~ = M_loc under the
+delta and the divergence-free coupling and for the band model (BandPrecond) under the delta coupling; (2) at the
+step reached at t/T = T (the run getting there is the split step with 5 Richardson corrections), the CG iterations
+to an rms residual of 1e-5 ... 1e-8 h without a preconditioner, with Q = (I + c M_loc A)^-1, with the band model's
+Q, and with M_loc's Q plus a Galerkin coarse space of smooth wall modes (additive, or hybrid: coarse, Q, coarse
+again); the cost of a mobility apply and of the band factor's solve and build, in explicit steps timed side by
+side; (3) the spectrum of Q B for both models and what M_loc's smallest modes are; (4) the band factor as the
+preconditioner of the systems 20 and 100 steps later.
 """
 from __future__ import annotations
 

@@ -5,9 +5,9 @@ the local mobility M_loc = J S / gamma, the structure moved with the true respon
 
 KIND is richardson, cg or chebyshev; key=value are scene overrides (fluid.wo=8, solver.coupling=delta), except
 every=N (rebuild Q every N steps, not every step), beta=B (LocalPrecond's beta), and band=R theta=T (the band
-model, BandPrecond, in place of the local one). The explicit
-`auto` run of the same scene goes first in the same process (one thread, 2 periods), so the wall times are side by
-side; both records go to results/bench/implicit/split_*.json.
+model, BandPrecond, in place of the local one). The explicit `auto` run of the same scene goes first in the same
+process (one thread, 2 periods), so the wall times are side by side; the record, with the explicit run's numbers
+under "reference", goes to results/bench/implicit/split_*.json.
 """
 from __future__ import annotations
 
