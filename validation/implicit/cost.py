@@ -1,13 +1,8 @@
 """Cost of the implicit step's pieces in explicit-step units, side by side in one process (1 thread)."""
-import sys, time, numpy as np
-from validation.implicit.measure import scene_for
+import sys, numpy as np
+from validation.implicit.measure import scene_for, timed as tm
 from validation.implicit.implicit import ImplicitModel
 from sweepib.core.model import Model
-
-def tm(f, n):
-    f(); t = time.perf_counter()
-    for _ in range(n): f()
-    return (time.perf_counter() - t) / n
 
 for mech in sys.argv[1].split(","):
     for nx, ny in ((128, 80), (256, 160)):

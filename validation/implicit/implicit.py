@@ -907,13 +907,17 @@ class LocalPrecond:
         self.every, self.beta, self.k, self.lu = every, beta, 0, None
         self.t_build = 0.0
 
+    def local_mobility(self, model, st):
+        """M_loc at stencil st, with the spread matrix W2 and its scalar block Ws it is made of."""
+        W2, Ws = spread_matrix(model, st)
+        return (self.s * (W2.T @ W2)).tocsr(), W2, Ws
+
     def setup(self, model):
         import scipy.sparse as sp
         import scipy.sparse.linalg as spl
         if self.lu is None or self.k % self.every == 0:
             t0 = time.perf_counter()
-            W2, _ = spread_matrix(model, model._at_half)
-            Mt = (self.s * (W2.T @ W2)).tocsr()
+            Mt, _, _ = self.local_mobility(model, model._at_half)
             if self.beta:
                 Mt = Mt + self.beta * Mt.diagonal().mean() * sp.identity(Mt.shape[0], format="csr")
             self.Mt = Mt
@@ -949,7 +953,7 @@ def band_gradient(grid, Ws, R):
                          shape=(2 * N, len(idx))).tocsr()
 
 
-class BandPrecond:
+class BandPrecond(LocalPrecond):
     """Q = (I + c M~ A)^-1 with M~ = s W^T (I - theta Q~) W, s = ds / (h^2 gamma): the local mobility less Q~, the
     orthogonal projection on the gradients G phi of potentials phi on a band of R cells around the points.
     Q~'s range lies (nearly: G is a central difference, not the spectral gradient) in that of the projection's
@@ -959,18 +963,17 @@ class BandPrecond:
     rebuilt every ``every`` steps. Delta coupling only."""
 
     def __init__(self, model, R=4, theta=1.0, every=1):
-        self.R, self.theta, self.every, self.k, self.lu = R, theta, every, 0, None
-        self.s = model.structure.ds / model.grid.h ** 2 / model.mob.gamma
-        self.t_build = 0.0
+        super().__init__(model, every)
+        self.R, self.theta = R, theta
 
     def model_matrices(self, model, st):
         import scipy.sparse as sp
         import scipy.sparse.linalg as spl
-        W2, Ws = spread_matrix(model, st)
+        Mloc, W2, Ws = self.local_mobility(model, st)
         G = band_gradient(model.grid, Ws, self.R)
         Nn = (G.T @ G).tocsc()
         Nn = Nn + 1e-8 * Nn.diagonal().mean() * sp.identity(Nn.shape[0], format="csc")
-        return (self.s * (W2.T @ W2)).tocsr(), (W2.T @ G).tocsr(), Nn, spl.splu(Nn)
+        return Mloc, (W2.T @ G).tocsr(), Nn, spl.splu(Nn)
 
     def setup(self, model):
         import scipy.sparse as sp

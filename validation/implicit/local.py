@@ -15,7 +15,6 @@ preconditioner of the systems 20 and 100 steps later.
 from __future__ import annotations
 
 import sys
-import time
 
 import numpy as np
 import scipy.linalg as sl
@@ -23,20 +22,12 @@ import scipy.linalg as sl
 from sweepib.core.forces import SpringForce
 from sweepib.core.model import Model
 from validation.implicit import implicit as im
-from validation.implicit.measure import scene_for
+from validation.implicit.measure import scene_for, timed
 
 
 def model_for(mech, nx, ny, factor, **over):
     sc = scene_for(mech, nx, ny, **over)
     return im.ImplicitModel(sc, factor=factor, precond=lambda mm: im.LocalPrecond(mm), split=("richardson", 5))
-
-
-def timed(f, repeat=20):
-    f()
-    t = time.perf_counter()
-    for _ in range(repeat):
-        f()
-    return (time.perf_counter() - t) / repeat
 
 
 def dense(apply, n2):

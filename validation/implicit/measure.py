@@ -81,6 +81,15 @@ def run(model, periods: float = 2.0, samples_per_period: int = 40, max_wall: flo
     return out
 
 
+def timed(f, repeat: int = 20) -> float:
+    """Seconds per call of f, after one call to warm it up."""
+    f()
+    t = time.perf_counter()
+    for _ in range(repeat):
+        f()
+    return (time.perf_counter() - t) / repeat
+
+
 def save(name: str, rec: dict):
     RESULTS.mkdir(exist_ok=True)
     (RESULTS / f"{name}.json").write_text(json.dumps(rec))
